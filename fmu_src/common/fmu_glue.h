@@ -1,0 +1,68 @@
+/*
+ * fmu_glue.h -- internals shared by the FMI glue (fmu_glue.c, fmu_state.c,
+ * fmu_common.c) and the modelDescription generator (gen_md.c).  Models do
+ * not include this file; they only see fmu_model.h.
+ */
+#ifndef FMU_GLUE_H
+#define FMU_GLUE_H
+
+#include <stdint.h>
+
+#include "fmi2Functions.h"
+#include "fmu_model.h"
+
+/* Call-sequence states of an FMI 2.0 co-simulation slave. */
+typedef enum {
+    ST_INSTANTIATED = 0,
+    ST_INIT_MODE,
+    ST_STEP_COMPLETE,
+    ST_STEP_FAILED,
+    ST_TERMINATED,
+    ST_ERROR,
+    ST_FATAL,
+    ST_NSTATES
+} GlueState;
+
+struct ModelInstance {
+    char *instanceName;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment env;
+    int loggingOn;
+    unsigned char categoryOn[LOG_NCATEGORIES];
+    GlueState state;
+    double time;
+    double startTime;
+    double stopTime;
+    double lastSuccessfulTime;
+    int stopTimeDefined;
+    int terminateRequested;
+    char *resourceDir; /* NULL or a directory path ending in '/' */
+    const ModelInfo *info;
+    void *data;        /* info->dataSize bytes */
+};
+
+/* GUID: a 128-bit hash of the model identifier and the variable table
+ * (names, value references, counts, types, causalities, variabilities),
+ * written as {8-4-4-4-12} hex.  Same function in the binary and gen_md. */
+#define FMU_GUID_LEN 39
+void fmu_guid(const ModelInfo *mi, char out[FMU_GUID_LEN]);
+uint64_t fmu_guid_hash(const ModelInfo *mi);
+
+const char *fmu_category_name(LogCategory cat);
+const char *fmu_state_name(GlueState st);
+const char *fmu_type_name(VarType t);
+const char *fmu_causality_name(Causality c);
+const char *fmu_variability_name(Variability v);
+
+/* Byte size of one element of a row, and the address of element i. */
+size_t fmu_stride(VarType t);
+void *fmu_addr(void *data, const VarDesc *v, int i);
+
+/* Zero the data, write every start value, call setDefaults. */
+void fmu_apply_defaults(const ModelInfo *mi, void *data);
+
+/* Decode an FMI resourceLocation URI into a malloc'ed directory path
+ * ending in '/', or NULL when absent, not a file URI or not a directory. */
+char *fmu_resource_dir(const char *uri);
+
+#endif

@@ -1,0 +1,159 @@
+/*
+ * airfoil.c -- section loads: basic section (analytic or C81) plus the
+ * quasi-steady Theodorsen increments of the trailing-edge flap.
+ * Conventions and the model choices are in docs/AERODYNAMICS.md.
+ */
+#include "airfoil.h"
+#include "inflow.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* below this in-plane speed (m/s) the section carries no aerodynamic load */
+#define AIRFOIL_MIN_SPEED 1e-3
+/* Prandtl-Glauert factor of the analytic model is held beyond this Mach */
+#define AIRFOIL_PG_MACH_CAP 0.9
+
+int airfoil_section_init(SectionGeom *geom, char *err, size_t errlen)
+{
+    if (!geom) {
+        if (err && errlen) snprintf(err, errlen, "airfoil_section_init: no geometry");
+        return 1;
+    }
+    memset(&geom->flap, 0, sizeof geom->flap);
+    if (!(geom->chord > 0.0) || !isfinite(geom->chord)) {
+        if (err && errlen) snprintf(err, errlen, "rotor.chord = %g m: must be > 0", geom->chord);
+        return 1;
+    }
+    if (!(geom->elasticAxis > -1.0 && geom->elasticAxis < 1.0)) {
+        if (err && errlen)
+            snprintf(err, errlen, "elastic axis a = %g semichords aft of midchord: must be in (-1, 1)",
+                     geom->elasticAxis);
+        return 1;
+    }
+    if (!geom->hasFlap) return 0;
+    return flap_aero_coeffs(geom->chord, geom->elasticAxis, geom->flapChordRatio, geom->overhang,
+                            &geom->flap, err, errlen);
+}
+
+size_t airfoil_struct_size(int which)
+{
+    switch (which) {
+    case 1: return sizeof(C81Table);
+    case 2: return sizeof(AirfoilData);
+    case 3: return sizeof(SectionGeom);
+    case 4: return sizeof(SectionState);
+    case 5: return sizeof(SectionLoads);
+    case 6: return sizeof(FlapAeroCoeffs);
+    case 7: return sizeof(TheodorsenT);
+    case 8: return sizeof(InflowState);
+    case 9: return sizeof(C81Coeffs);
+    default: return 0;
+    }
+}
+
+static double wrap_pi(double a)
+{
+    a = fmod(a + M_PI, 2.0 * M_PI);
+    if (a < 0.0) a += 2.0 * M_PI;
+    return a - M_PI;
+}
+
+void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const SectionState *s,
+                           SectionLoads *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!af || !geom || !s) return;
+    const double UT = s->UT, UP = s->UP, UR = s->UR;
+    const double U2 = UT * UT + UP * UP;
+    const double U = sqrt(U2);
+    if (!isfinite(U) || U < AIRFOIL_MIN_SPEED || !(s->rho > 0.0)) return;
+    const double Utot = sqrt(U2 + UR * UR);
+    const double chord = geom->chord, b = 0.5 * chord;
+    const double phi = atan2(UP, UT);
+    const double alpha = wrap_pi(s->theta - phi);
+    const double mach = (s->soundSpeed > 0.0) ? U / s->soundSpeed : 0.0;
+    const int reverse = UT < 0.0;
+    /* folded angle: the angle to the chord line as seen from the edge the air meets first */
+    double afold = alpha;
+    if (afold > 0.5 * M_PI) afold -= M_PI;
+    if (afold < -0.5 * M_PI) afold += M_PI;
+
+    double cl = 0.0, cd = 0.0, cm = 0.0, chTab = 0.0;
+    int haveTableFlap = 0, haveTableCh = 0, clamped = 0;
+    double pg = 1.0;
+    if (af->model == AIRFOIL_C81) {
+        C81Coeffs k;
+        c81_lookup(&af->table, alpha, mach, geom->hasFlap ? s->delta : 0.0, &k);
+        cl = k.cl;
+        cd = k.cd;
+        cm = k.cm;
+        chTab = k.ch;
+        clamped = k.clamped;
+        haveTableFlap = geom->hasFlap && af->table.nDelta > 1;
+        haveTableCh = geom->hasFlap && af->table.hasCh;
+    } else {
+        const double m = fmin(mach, AIRFOIL_PG_MACH_CAP);
+        pg = 1.0 / sqrt(1.0 - m * m);
+        /* lift: slope * sin(a) cos(a) -> slope * a for small a, antisymmetric,
+         * period pi, so reverse flow sees the plate from the trailing edge */
+        cl = af->liftSlope * pg * 0.5 * sin(2.0 * alpha);
+        cd = af->cd0 + af->cd1 * afold + af->cd2 * afold * afold;
+        /* cm about the quarter chord: cm0 in normal flow; in reverse flow the
+         * aerodynamic centre is the 3/4 chord point */
+        cm = reverse ? -0.5 * cl * cos(alpha) : af->cm0;
+        if (mach > AIRFOIL_PG_MACH_CAP) clamped = 1;
+    }
+    const double q = 0.5 * s->rho * U2;
+    double L = q * chord * cl;
+    /* drag along the total velocity (yawed flow): in-plane part rho/2 c cd Utot U */
+    const double D = 0.5 * s->rho * chord * cd * Utot * U;
+    double Mac = q * chord * chord * cm; /* about the quarter chord, nose up + */
+
+    double H = 0.0, dM = 0.0, dL = 0.0;
+    if (geom->hasFlap) {
+        const FlapAeroCoeffs *f = &geom->flap;
+        const double rho = s->rho;
+        /* static parts come from the table when it has delta blocks / a CH table */
+        const double stat = haveTableFlap ? 0.0 : 1.0;
+        dL = rho * (stat * pg * f->cl_d * UT * UT * s->delta + f->cl_dd * UT * s->deltaDot +
+                    f->cl_ddd * s->deltaDDot);
+        dM = rho * (stat * pg * f->cm_d * UT * UT * s->delta + f->cm_dd * UT * s->deltaDot +
+                    f->cm_ddd * s->deltaDDot);
+        L += dL;
+        const double hstat = haveTableCh ? 0.0 : 1.0;
+        const double hstatic = f->ch_d * UT * UT * s->delta + f->ch_a * U2 * 0.5 * sin(2.0 * afold);
+        H = rho * (hstat * pg * hstatic + f->ch_dd * UT * s->deltaDot + f->ch_ddd * s->deltaDDot +
+                   f->ch_h * UT * (-s->hDot) + f->ch_hh * (-s->hDDot) + f->ch_ad * UT * s->thetaDot +
+                   f->ch_add * s->thetaDDot);
+        if (haveTableCh) H += q * chord * chord * chTab;
+    }
+    /* forces in the blade frame: air velocity (-UT, -UP) in (y, z); lift is
+     * normal to it, (-UP, UT)/U; drag along it */
+    const double Fy = (-L * UP - D * UT) / U;
+    const double Fz = (L * UT - D * UP) / U;
+    /* the basic section force acts at the quarter chord; only its component
+     * normal to the chord (pitched nose up by theta) has an arm about the
+     * elastic axis.  dM (Theodorsen) is already about the elastic axis and
+     * holds the moment of the flap lift dL. */
+    const double Lb = L - dL;
+    const double Fyb = (-Lb * UP - D * UT) / U, Fzb = (Lb * UT - D * UP) / U;
+    const double Fn = Fzb * cos(s->theta) - Fyb * sin(s->theta);
+    const double Mx = Mac + Fn * b * (geom->elasticAxis + 0.5) + dM;
+
+    out->Fy = Fy;
+    out->Fz = Fz;
+    out->Mx = Mx;
+    out->H = H;
+    out->alpha = alpha;
+    out->mach = mach;
+    out->cl = L / (q * chord);
+    out->cd = cd;
+    out->cm = (Mac + dM - dL * b * (geom->elasticAxis + 0.5)) / (q * chord * chord);
+    out->clamped = clamped;
+}

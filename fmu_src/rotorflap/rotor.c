@@ -1,0 +1,1135 @@
+/*
+ * rotor.c -- assembled rotor: modal blades + flap hinge DOFs + actuator,
+ * aerodynamics, inflow, trim, hub loads.  See rotor.h and docs/ROTOR.md.
+ *
+ * Per blade the unknowns are z = (q_1..q_nm, delta_f).  The equations
+ *     M z'' + D z' + K z = F0 + f(t, z, z', z'')
+ * have constant M, D, K (modal blade at the initialization collective plus
+ * the flap/actuator coupling of flap_dyn.h integrated over the flap span)
+ * and aerodynamic and control-pitch forcing f.  They are integrated with
+ * the Newmark average-acceleration rule (trapezoidal: unconditionally
+ * stable, conserves the quadratic energy of the linear in-vacuo system to
+ * round-off) on a grid fixed in azimuth, with a fixed-point iteration on
+ * the state-dependent aerodynamic forcing.
+ */
+#include "rotor.h"
+#include "eigen.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+
+/* ------------------------------------------------------------------ */
+/* defaults                                                           */
+
+void rotor_default_params(RotorParams *p)
+{
+    memset(p, 0, sizeof(*p));
+    p->radius = 5.1816;             /* 34 ft diameter (Table 1) */
+    p->chord = 0.0492 * 5.1816;     /* 0.0492 R */
+    p->omega = 392.0 * 2.0 * PI / 60.0;
+    p->twist = -10.0 * PI / 180.0;
+    p->precone = 0.0;
+    p->rho = 1.225;
+    p->soundSpeed = 340.3;
+    p->elasticAxis = 0.25;
+    p->blade.rootType = ROOT_HINGED;
+    p->blade.rootOffset = 0.25908;
+    p->blade.flapSpring = 447.245;
+    p->blade.lagSpring = 326828.0;
+    p->blade.torsionSpring = 22153.5;
+    p->blade.lagDamping = 1472.8;
+    p->blade.nElements = 10;
+    p->blade.nModes = 8;
+    p->flapModel = FLAP_COUPLED;
+    p->flapEnabled = 1;
+    p->flapMidspan = 0.83;
+    p->flapSpan = 0.9144;           /* 36 in (Table 3) */
+    p->flapChordRatio = 0.35;
+    p->flapOverhang = 0.10;
+    p->flapFirstMoment = 0.0137;
+    p->flapInertia = 9.7e-4;
+    p->actuatorStiffness = 81.52 * 1.3558179483314004;  /* ft lb/rad -> N m/rad */
+    p->actuatorDamping = 0.005 * 1.3558179483314004;
+    p->nStations = 20;
+    p->inflowModel = INFLOW_PITT_PETERS;
+    p->tipLoss = 0.97;
+    p->trimMode = 0;
+    p->trimTargetCTsigma = 0.075;
+    p->trimGain = 0.7;
+    p->trimTolerance = 1e-3;
+    p->trimRevsPerUpdate = 2;
+    p->stepsPerRev = 180;
+    p->maxIterations = 4;
+    p->iterTolerance = 1e-9;
+    p->nGauges = 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* checks                                                             */
+
+#define CHECK(cond, ...)                                                                       \
+    do {                                                                                       \
+        if (!(cond)) {                                                                         \
+            snprintf(err, errlen, __VA_ARGS__);                                                \
+            return 1;                                                                          \
+        }                                                                                      \
+    } while (0)
+
+static int finite_pos(double v) { return isfinite(v) && v > 0.0; }
+
+int rotor_check_params(const RotorParams *p, char *err, size_t errlen)
+{
+    CHECK(finite_pos(p->radius), "rotor.radius = %g m: must be > 0", p->radius);
+    CHECK(finite_pos(p->chord) && p->chord < p->radius,
+          "rotor.chord = %g m: allowed range (0, rotor.radius = %g)", p->chord, p->radius);
+    CHECK(finite_pos(p->omega), "rotor.omega = %g rad/s: must be > 0", p->omega);
+    CHECK(isfinite(p->twist) && fabs(p->twist) <= PI / 2,
+          "rotor.twist = %g rad: allowed range [-pi/2, pi/2]", p->twist);
+    CHECK(isfinite(p->precone) && fabs(p->precone) <= 0.2,
+          "rotor.precone = %g rad: allowed range [-0.2, 0.2]", p->precone);
+    CHECK(isfinite(p->rho) && p->rho >= 0.0 && p->rho < 10.0,
+          "air.density = %g kg/m3: allowed range [0, 10)", p->rho);
+    CHECK(finite_pos(p->soundSpeed), "air.speedOfSound = %g m/s: must be > 0", p->soundSpeed);
+    CHECK(isfinite(p->elasticAxis) && p->elasticAxis >= 0.0 && p->elasticAxis <= 1.0,
+          "blade.elasticAxis = %g: allowed range [0, 1] (chord fraction from the leading edge)",
+          p->elasticAxis);
+    CHECK(p->nStations >= 4 && p->nStations <= RF_MAX_STATIONS,
+          "aero.stations = %d: allowed range [4, %d]", p->nStations, RF_MAX_STATIONS);
+    CHECK(p->inflowModel >= 1 && p->inflowModel <= 3,
+          "inflow.model = %d: allowed values 1 (uniform), 2 (Drees), 3 (Pitt-Peters)",
+          p->inflowModel);
+    CHECK(isfinite(p->tipLoss) && p->tipLoss > 0.5 && p->tipLoss <= 1.0,
+          "aero.tipLoss = %g: allowed range (0.5, 1]", p->tipLoss);
+    CHECK(p->flapModel >= 1 && p->flapModel <= 3,
+          "flap.model = %d: allowed values 1 (coupled), 2 (prescribed), 3 (hardware in the loop)",
+          p->flapModel);
+    CHECK(p->stepsPerRev >= 36 && p->stepsPerRev <= 7200,
+          "solver.stepsPerRev = %d: allowed range [36, 7200]", p->stepsPerRev);
+    CHECK(p->maxIterations >= 1 && p->maxIterations <= 50,
+          "solver.maxIterations = %d: allowed range [1, 50]", p->maxIterations);
+    CHECK(isfinite(p->iterTolerance) && p->iterTolerance >= 0.0,
+          "solver.tolerance = %g: must be >= 0", p->iterTolerance);
+    CHECK(p->trimMode == 0 || p->trimMode == 1,
+          "trim.mode = %d: allowed values 0 (controls as inputs), 1 (wind-tunnel trim)",
+          p->trimMode);
+    CHECK(isfinite(p->trimTargetCTsigma) && p->trimTargetCTsigma > 0.0 &&
+              p->trimTargetCTsigma < 0.2,
+          "trim.targetCTsigma = %g: allowed range (0, 0.2)", p->trimTargetCTsigma);
+    CHECK(isfinite(p->trimGain) && p->trimGain > 0.0 && p->trimGain <= 1.0,
+          "trim.gain = %g: allowed range (0, 1]", p->trimGain);
+    CHECK(p->trimRevsPerUpdate >= 1 && p->trimRevsPerUpdate <= 20,
+          "trim.revsPerUpdate = %d: allowed range [1, 20]", p->trimRevsPerUpdate);
+    CHECK(isfinite(p->trimTolerance) && p->trimTolerance > 0.0,
+          "trim.tolerance = %g: must be > 0", p->trimTolerance);
+    if (p->flapEnabled) {
+        double e = p->blade.rootOffset / p->radius;
+        double half = 0.5 * p->flapSpan / p->radius;
+        CHECK(finite_pos(p->flapSpan), "flap.spanLength = %g m: must be > 0", p->flapSpan);
+        CHECK(isfinite(p->flapMidspan) && p->flapMidspan - half >= e - 1e-12 &&
+                  p->flapMidspan + half <= 1.0 + 1e-12,
+              "flap.midspan = %g (r/R) with flap.spanLength = %g m puts the flap outside the "
+              "blade: allowed midspan range [%g, %g]",
+              p->flapMidspan, p->flapSpan, e + half, 1.0 - half);
+        CHECK(isfinite(p->flapChordRatio) && p->flapChordRatio > 0.0 &&
+                  p->flapChordRatio < 1.0 - p->elasticAxis,
+              "flap.chordRatio = %g: allowed range (0, %g) (the hinge must lie aft of the "
+              "elastic axis)",
+              p->flapChordRatio, 1.0 - p->elasticAxis);
+        CHECK(isfinite(p->flapOverhang) && p->flapOverhang >= 0.0 &&
+                  p->flapOverhang < 1.0 - p->flapChordRatio - p->elasticAxis,
+              "flap.overhang = %g: allowed range [0, %g) (fraction of chord ahead of the hinge)",
+              p->flapOverhang, 1.0 - p->flapChordRatio - p->elasticAxis);
+        CHECK(isfinite(p->flapFirstMoment), "flap.firstMoment = %g kg m: must be finite",
+              p->flapFirstMoment);
+        CHECK(finite_pos(p->flapInertia), "flap.inertia = %g kg m2: must be > 0",
+              p->flapInertia);
+        {
+            /* a rigid body: S_f^2 <= m I_f needs a mass; require I_f > 0 and |S_f| <=
+             * sqrt(I_f * (a generous mass bound)) is not checkable without the mass. */
+        }
+        CHECK(isfinite(p->actuatorStiffness) && p->actuatorStiffness >= 0.0,
+              "actuator.stiffness = %g N m/rad: must be >= 0", p->actuatorStiffness);
+        CHECK(isfinite(p->actuatorDamping) && p->actuatorDamping >= 0.0,
+              "actuator.damping = %g N m s/rad: must be >= 0", p->actuatorDamping);
+        CHECK(p->flapModel != FLAP_COUPLED || p->actuatorStiffness > 0.0,
+              "actuator.stiffness = %g N m/rad: must be > 0 with flap.model = 1 (coupled)",
+              p->actuatorStiffness);
+    }
+    CHECK(p->nGauges >= 0 && p->nGauges <= RF_MAX_GAUGES, "loads.nGauges = %d: allowed [0, %d]",
+          p->nGauges, RF_MAX_GAUGES);
+    for (int g = 0; g < p->nGauges; g++)
+        CHECK(isfinite(p->gaugeRadius[g]) && p->gaugeRadius[g] * p->radius >= p->blade.rootOffset &&
+                  p->gaugeRadius[g] < 1.0,
+              "loads.gaugeRadius[%d] = %g (r/R): allowed range [%g, 1)", g + 1, p->gaugeRadius[g],
+              p->blade.rootOffset / p->radius);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* helpers                                                            */
+
+/* theta_c(psi) and its first two time derivatives */
+static void control_pitch(const Rotor *r, double omega, double psi, double *th, double *thd,
+                          double *thdd)
+{
+    double c = cos(psi), s = sin(psi);
+    *th = r->theta0 + r->theta1c * c + r->theta1s * s;
+    *thd = omega * (-r->theta1c * s + r->theta1s * c);
+    *thdd = -omega * omega * (r->theta1c * c + r->theta1s * s);
+}
+
+/* modal sum of one shape component */
+static inline double msum(const BladeShape *sh, int comp, const double *q, int nm)
+{
+    double v = 0.0;
+    for (int k = 0; k < nm; k++) v += sh->q[k][comp] * q[k];
+    return v;
+}
+
+static const int FQ_TO_SH[6] = {SH_U, SH_V, SH_W, SH_V1, SH_W1, SH_PHI};
+
+/* Inputs at time t by extrapolation of the communication-point history
+ * (FMI 2 co-simulation holds inputs over a step; canInterpolateInputs is
+ * false): value, rate and acceleration of the quadratic through the last
+ * three communication points (order 2; linear with two).  The rate is then
+ * second-order accurate, which the actuator damper c_a d(delta_a)/dt and the
+ * prescribed flap's inertial forcing need. */
+static void input_at(const Rotor *r, const double *now, const double *prev, const double *prev2,
+                     int i, double t, int order, double *v, double *vd, double *vdd)
+{
+    double x0 = now[i];
+    *v = x0;
+    *vd = 0.0;
+    *vdd = 0.0;
+    if (r->nHist >= 1 && order >= 1) {
+        double h1 = r->tNow - r->tPrev;
+        if (h1 > 0.0) {
+            double d1 = (x0 - prev[i]) / h1;
+            if (order >= 2 && r->nHist >= 2) {
+                double h2 = r->tPrev - r->tPrev2;
+                if (h2 > 0.0) {
+                    double d2 = (prev[i] - prev2[i]) / h2;
+                    double a = 2.0 * (d1 - d2) / (h1 + h2);
+                    /* quadratic through the three points, derivative at tNow */
+                    double slope = d1 + 0.5 * a * h1;
+                    double dt = t - r->tNow;
+                    *v = x0 + slope * dt + 0.5 * a * dt * dt;
+                    *vd = slope + a * dt;
+                    *vdd = a;
+                    return;
+                }
+            }
+            double dt = t - r->tNow;
+            *v = x0 + d1 * dt;
+            *vd = d1;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ */
+/* aerodynamic and pitch forcing of one blade                         */
+
+typedef struct {
+    double thrust;    /* aerodynamic force along z, N */
+    double rollM;     /* sum Fz * x * sin(psi) */
+    double pitchM;    /* -sum Fz * x * cos(psi) */
+    double torque;    /* -sum Fy * x */
+    double hinge;     /* aerodynamic hinge moment, N m */
+    int clamped;
+} BladeAeroSums;
+
+typedef struct {
+    double Fz[RF_MAX_STATIONS], Fy[RF_MAX_STATIONS], Mx[RF_MAX_STATIONS];
+    double fpFz[RF_FLAP_POINTS], fpMx[RF_FLAP_POINTS];
+} BladeAeroDist;
+
+static double inflow_local(const Rotor *r, const RotorParams *p, const RotorInputs *in, double rR,
+                           double psi)
+{
+    (void)p;
+    (void)in;
+    return inflow_at(&r->inflow, rR, psi);
+}
+
+/* Generalized forces f (size nz) on blade b at azimuth psi from aerodynamics
+ * and from the control-pitch acceleration. */
+static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInputs *in, int b,
+                          double psi, const double *z, const double *zd, const double *zdd,
+                          double *f, BladeAeroSums *sums, BladeAeroDist *dist)
+{
+    const int nm = r->nm, nz = r->nz;
+    const double Om = p->omega, R = p->radius;
+    const double mu = in->advanceRatio;
+    double th, thd, thdd;
+    control_pitch(r, Om, psi, &th, &thd, &thdd);
+    for (int k = 0; k < nz; k++) f[k] = 0.0;
+    memset(sums, 0, sizeof(*sums));
+
+    /* inertial forcing of the rigid control-pitch acceleration (blade torsion
+     * and e_g coupling at the stations; the flap through phiThetaCoupling) */
+    if (thdd != 0.0) {
+        for (int s = 0; s < p->nStations; s++) {
+            const SectionProps *sp = &r->stProps[s];
+            const BladeShape *sh = &r->stShape[s];
+            double w = r->stW[s];
+            double thx = th + r->stTheta[s];
+            double mt = -sp->I_polar * thdd * w;
+            double fw = -sp->mass * sp->cg_offset * cos(thx) * thdd * w;
+            double fv = sp->mass * sp->cg_offset * sin(thx) * thdd * w;
+            for (int k = 0; k < nm; k++)
+                f[k] += mt * sh->q[k][SH_PHI] + fw * sh->q[k][SH_W] + fv * sh->q[k][SH_V];
+        }
+        if (nz > nm) f[nm] += -r->phiThetaCoupling * thdd;
+    }
+
+    if (p->rho <= 0.0) return;
+
+    const double sinp = sin(psi), cosp = cos(psi);
+    const double VR = mu * Om * R;
+    SectionState ss;
+    SectionLoads sl;
+    memset(&ss, 0, sizeof(ss));
+    ss.rho = p->rho;
+    ss.soundSpeed = p->soundSpeed;
+    for (int s = 0; s < p->nStations; s++) {
+        const BladeShape *sh = &r->stShape[s];
+        const double x = r->stX[s];
+        const double u = msum(sh, SH_U, z, nm);
+        const double vd = msum(sh, SH_V, zd, nm);
+        const double v1 = msum(sh, SH_V1, z, nm);
+        const double wd = msum(sh, SH_W, zd, nm);
+        const double wdd = msum(sh, SH_W, zdd, nm);
+        const double w1 = msum(sh, SH_W1, z, nm) + p->precone;
+        const double phi = msum(sh, SH_PHI, z, nm);
+        const double phid = msum(sh, SH_PHI, zd, nm);
+        const double phidd = msum(sh, SH_PHI, zdd, nm);
+        const double lam = inflow_local(r, p, in, x / R, psi);
+        ss.UT = Om * (x + u) + VR * sinp + vd + v1 * VR * cosp;
+        ss.UP = lam * Om * R + wd + w1 * VR * cosp;
+        ss.UR = VR * cosp;
+        ss.theta = th + r->stTheta[s] + phi;
+        ss.thetaDot = thd + phid;
+        ss.thetaDDot = thdd + phidd;
+        ss.hDot = wd;
+        ss.hDDot = wdd;
+        airfoil_section_loads(&r->airfoil, &r->geom, &ss, &sl);
+        double Fz = sl.Fz, Fy = sl.Fy, Mx = sl.Mx;
+        if (x > p->tipLoss * R) { /* tip loss: no lift outboard of B R, drag kept */
+            Fz = 0.0;
+            Mx = 0.0;
+        }
+        if (sl.clamped) sums->clamped++;
+        const double w = r->stW[s];
+        for (int k = 0; k < nm; k++)
+            f[k] += w * (Fz * sh->q[k][SH_W] + Fy * sh->q[k][SH_V] + Mx * sh->q[k][SH_PHI]);
+        sums->thrust += w * Fz;
+        sums->rollM += w * Fz * x * sinp;
+        sums->pitchM -= w * Fz * x * cosp;
+        sums->torque -= w * Fy * x;
+        if (dist) {
+            dist->Fz[s] = Fz;
+            dist->Fy[s] = Fy;
+            dist->Mx[s] = Mx;
+        }
+    }
+    /* flap increments (Theodorsen quasi-steady or table) at the flap Gauss points */
+    if (p->flapEnabled) {
+        double delta = z[nm], deltad = zd[nm], deltadd = zdd[nm];
+        (void)b;
+        for (int g = 0; g < RF_FLAP_POINTS; g++) {
+            const BladeShape *sh = &r->fpShape[g];
+            const double x = r->fpX[g];
+            const double u = msum(sh, SH_U, z, nm);
+            const double vd = msum(sh, SH_V, zd, nm);
+            const double v1 = msum(sh, SH_V1, z, nm);
+            const double wd = msum(sh, SH_W, zd, nm);
+            const double wdd = msum(sh, SH_W, zdd, nm);
+            const double w1 = msum(sh, SH_W1, z, nm) + p->precone;
+            const double phi = msum(sh, SH_PHI, z, nm);
+            const double phid = msum(sh, SH_PHI, zd, nm);
+            const double phidd = msum(sh, SH_PHI, zdd, nm);
+            const double lam = inflow_local(r, p, in, x / R, psi);
+            SectionLoads base, withf;
+            ss.UT = Om * (x + u) + VR * sinp + vd + v1 * VR * cosp;
+            ss.UP = lam * Om * R + wd + w1 * VR * cosp;
+            ss.UR = VR * cosp;
+            ss.theta = th + r->fpTheta[g] + phi;
+            ss.thetaDot = thd + phid;
+            ss.thetaDDot = thdd + phidd;
+            ss.hDot = wd;
+            ss.hDDot = wdd;
+            ss.delta = 0.0;
+            ss.deltaDot = 0.0;
+            ss.deltaDDot = 0.0;
+            airfoil_section_loads(&r->airfoil, &r->geom, &ss, &base);
+            ss.delta = delta;
+            ss.deltaDot = deltad;
+            ss.deltaDDot = deltadd;
+            airfoil_section_loads(&r->airfoil, &r->geomFlap, &ss, &withf);
+            double dFz = withf.Fz - base.Fz, dFy = withf.Fy - base.Fy, dMx = withf.Mx - base.Mx;
+            if (withf.clamped) sums->clamped++;
+            const double w = r->fpW[g];
+            for (int k = 0; k < nm; k++)
+                f[k] += w * (dFz * sh->q[k][SH_W] + dFy * sh->q[k][SH_V] + dMx * sh->q[k][SH_PHI]);
+            sums->hinge += w * withf.H;
+            sums->thrust += w * dFz;
+            sums->rollM += w * dFz * x * sinp;
+            sums->pitchM -= w * dFz * x * cosp;
+            sums->torque -= w * dFy * x;
+            if (dist) {
+                dist->fpFz[g] = dFz;
+                dist->fpMx[g] = dMx;
+            }
+        }
+        if (nz > nm) f[nm] += sums->hinge;
+    }
+}
+
+/* ------------------------------------------------------------------ */
+/* initialization                                                     */
+
+static void gauss4(double a, double b, double *x, double *w)
+{
+    static const double xi[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                                 0.8611363115940526};
+    static const double wi[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                                 0.3478548451374538};
+    for (int i = 0; i < 4; i++) {
+        x[i] = 0.5 * (a + b) + 0.5 * (b - a) * xi[i];
+        w[i] = 0.5 * (b - a) * wi[i];
+    }
+}
+
+static int build_effective(Rotor *r, double h, double *A, int *piv, int n)
+{
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            A[i * n + j] = r->M[i][j] + 0.5 * h * r->D[i][j] + 0.25 * h * h * r->K[i][j];
+    return lu_factor(n, A, piv);
+}
+
+/* number of DOFs integrated (the flap DOF only in the coupled model) */
+static int n_solve(const Rotor *r, const RotorParams *p)
+{
+    return (p->flapEnabled && p->flapModel == FLAP_COUPLED) ? r->nz : r->nm;
+}
+
+static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in,
+                            RotorOutputs *out);
+
+int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double startTime,
+               char *err, size_t errlen)
+{
+    if (rotor_check_params(p, err, errlen)) return 1;
+    /* props and airfoil are loaded by the caller into r->props / r->airfoil */
+    BladeConfig cfg = p->blade;
+    cfg.radius = p->radius;
+    cfg.omega = p->omega;
+    r->theta0 = in->collective;
+    r->theta1c = in->lateralCyclic;
+    r->theta1s = in->longitudinalCyclic;
+    if (p->trimMode == 1 && in->collective == 0.0 && p->rho > 0.0) {
+        /* start the trim from blade-element/momentum: theta_.75 = 6 CT/(sigma a) + 1.5 lambda */
+        double sig = RF_NB * p->chord / (PI * p->radius);
+        double a = (r->airfoil.model == AIRFOIL_ANALYTIC) ? r->airfoil.liftSlope : 5.73;
+        double lam = inflow_momentum(p->trimTargetCTsigma * sig, in->advanceRatio, in->shaftAngle);
+        double e0 = p->blade.rootOffset;
+        double th75 = 6.0 * p->trimTargetCTsigma / a + 1.5 * lam;
+        r->theta0 = th75 - p->twist * (0.75 * p->radius - e0) / (p->radius - e0);
+    }
+    cfg.theta0 = r->theta0; /* modes at the initial collective (the trim start) */
+    cfg.twistLinear = p->twist;
+    cfg.precone = p->precone;
+    /* blade.nModes = 0: rigid blade (no elastic DOF; the modes are still computed for the
+     * calculated parameters) -- the limit case of the single-DOF flap closed form */
+    const int rigid = (cfg.nModes == 0);
+    if (rigid) cfg.nModes = 1;
+    if (blade_modal_analysis(&r->props, &cfg, &r->modal, err, errlen)) return 1;
+
+    const double R = p->radius, e = cfg.rootOffset;
+    r->nm = rigid ? 0 : r->modal.nModes;
+    r->nz = r->nm + (p->flapEnabled ? 1 : 0);
+    r->sigma = RF_NB * p->chord / (PI * R);
+
+    /* section geometry */
+    memset(&r->geom, 0, sizeof(r->geom));
+    r->geom.chord = p->chord;
+    r->geom.elasticAxis = 2.0 * p->elasticAxis - 1.0;
+    r->geom.hasFlap = 0;
+    r->geomFlap = r->geom;
+    if (p->flapEnabled) {
+        r->geomFlap.hasFlap = 1;
+        r->geomFlap.flapChordRatio = p->flapChordRatio;
+        r->geomFlap.overhang = p->flapOverhang;
+        if (airfoil_section_init(&r->geomFlap, err, errlen)) return 1;
+    }
+    if (airfoil_section_init(&r->geom, err, errlen)) return 1;
+
+    /* stations: midpoints of equal segments from the root offset to the tip */
+    const double dx = (R - e) / p->nStations;
+    double thtw0 = 0.0;
+    for (int s = 0; s < p->nStations; s++) {
+        SectionProps sp;
+        double x = e + (s + 0.5) * dx;
+        r->stX[s] = x;
+        r->stW[s] = dx;
+        blade_shape_at(&r->modal, x, &r->stShape[s]);
+        blade_props_at(&r->props, x, &sp);
+        r->stProps[s] = sp;
+        r->stTheta[s] = p->twist * (x - e) / (R - e) + sp.twist + thtw0;
+    }
+    blade_shape_at(&r->modal, R, &r->tipShape);
+    for (int g = 0; g < p->nGauges; g++)
+        blade_shape_at(&r->modal, p->gaugeRadius[g] * R, &r->gaugeShape[g]);
+    for (int j = 0; j < RF_SHAPE_POINTS; j++) {
+        BladeShape sh;
+        double x = e + (R - e) * j / (RF_SHAPE_POINTS - 1);
+        r->shapeR[j] = x / R;
+        blade_shape_at(&r->modal, x, &sh);
+        for (int k = 0; k < RF_MAX_MODES; k++) {
+            r->shapeW[k][j] = k < r->modal.nModes ? sh.q[k][SH_W] : 0.0;
+            r->shapeV[k][j] = k < r->modal.nModes ? sh.q[k][SH_V] : 0.0;
+            r->shapePhi[k][j] = k < r->modal.nModes ? sh.q[k][SH_PHI] : 0.0;
+        }
+    }
+
+    /* modal blade matrices */
+    memset(r->M, 0, sizeof(r->M));
+    memset(r->D, 0, sizeof(r->D));
+    memset(r->K, 0, sizeof(r->K));
+    memset(r->F0, 0, sizeof(r->F0));
+    for (int i = 0; i < r->nm; i++) {
+        r->M[i][i] = 1.0;
+        r->K[i][i] = r->modal.freq[i] * fabs(r->modal.freq[i]); /* keeps a divergent mode's sign */
+        r->F0[i] = r->modal.f0[i];
+        for (int j = 0; j < r->nm; j++) r->D[i][j] = r->modal.C[i][j] + r->modal.G[i][j];
+    }
+
+    /* flap coupling: integrate the section matrices over the flap span */
+    r->phiThetaCoupling = 0.0;
+    r->hingeD = (1.0 - p->flapChordRatio - p->elasticAxis) * p->chord;
+    if (p->flapEnabled) {
+        const int nm = r->nm, nz = r->nz;
+        double x0 = p->flapMidspan * R - 0.5 * p->flapSpan, x1 = x0 + p->flapSpan;
+        gauss4(x0, x1, r->fpX, r->fpW);
+        const double sf = p->flapFirstMoment / p->flapSpan, jf = p->flapInertia / p->flapSpan;
+        for (int g = 0; g < RF_FLAP_POINTS; g++) {
+            SectionProps sp;
+            FlapSectionMatrices fm;
+            double T[FQ_N][RF_MAX_MODES + 1];
+            double x = r->fpX[g];
+            blade_shape_at(&r->modal, x, &r->fpShape[g]);
+            blade_props_at(&r->props, x, &sp);
+            r->fpTheta[g] = p->twist * (x - e) / (R - e) + sp.twist;
+            double theta = cfg.theta0 + r->fpTheta[g];
+            flap_section_matrices(x, theta, p->precone, r->hingeD, sf, jf, p->omega, &fm);
+            memset(T, 0, sizeof(T));
+            for (int i = 0; i < 6; i++)
+                for (int k = 0; k < nm; k++) T[i][k] = r->fpShape[g].q[k][FQ_TO_SH[i]];
+            T[FQ_D][nm] = 1.0;
+            const double w = r->fpW[g];
+            for (int a = 0; a < nz; a++) {
+                for (int c = 0; c < nz; c++) {
+                    double sm = 0.0, sg = 0.0, sk = 0.0;
+                    for (int i = 0; i < FQ_N; i++)
+                        for (int j = 0; j < FQ_N; j++) {
+                            double tt = T[i][a] * T[j][c];
+                            if (tt == 0.0) continue;
+                            sm += tt * fm.M[i][j];
+                            sg += tt * (fm.G[i][j] - fm.G[j][i]);
+                            sk += tt * fm.K[i][j];
+                        }
+                    r->M[a][c] += w * sm;
+                    r->D[a][c] += w * sg;
+                    r->K[a][c] += w * sk;
+                }
+                double sfv = 0.0;
+                for (int i = 0; i < FQ_N; i++) sfv += T[i][a] * fm.F[i];
+                r->F0[a] += w * sfv;
+            }
+            /* rigid pitch acceleration acts on the flap like phi'' (same coefficient) */
+            r->phiThetaCoupling += w * fm.M[FQ_D][FQ_PHI];
+        }
+        if (p->flapModel == FLAP_COUPLED) {
+            r->K[nm][nm] += p->actuatorStiffness;
+            r->D[nm][nm] += p->actuatorDamping;
+        }
+    }
+
+    /* time integration set-up */
+    r->hNominal = 2.0 * PI / (p->omega * p->stepsPerRev);
+    const int ns = n_solve(r, p);
+    if (build_effective(r, r->hNominal, r->Aeff, r->piv, ns)) {
+        snprintf(err, errlen, "singular structural system (check blade.nModes and flap inputs)");
+        return 1;
+    }
+
+    r->t0 = startTime;
+    r->time = startTime;
+    r->stepIndex = 0;
+    r->nHist = 0;
+    r->tNow = startTime;
+    for (int i = 0; i < RF_NB; i++) {
+        r->uNow[i] = in->actuatorInput[i];
+        r->dNow[i] = in->flapInput[i];
+    }
+
+    /* initial inflow: momentum at the target or a nominal thrust */
+    {
+        double ct0 = (p->trimMode == 1 ? p->trimTargetCTsigma : 0.07) * r->sigma;
+        if (p->rho <= 0.0) ct0 = 0.0;
+        r->ctFiltered = ct0;
+        r->clFiltered = 0.0;
+        r->cmFiltered = 0.0;
+        double ad = in->shaftAngle;
+        if (p->inflowModel == INFLOW_DREES)
+            inflow_drees(ct0, in->advanceRatio, ad, &r->inflow);
+        else {
+            r->inflow.lambda0 = inflow_momentum(ct0, in->advanceRatio, ad);
+            r->inflow.lambdaC = 0.0;
+            r->inflow.lambdaS = 0.0;
+        }
+    }
+
+    /* initial state: static equilibrium under the steady forcing */
+    {
+        const int n = ns;
+        double A[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+        int piv[RF_MAX_MODES + 1];
+        double rhs[RF_MAX_MODES + 1];
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++) A[i * n + j] = r->K[i][j];
+        for (int i = 0; i < n; i++) rhs[i] = r->F0[i];
+        if (n > r->nm) rhs[r->nm] += p->actuatorStiffness * in->actuatorInput[0];
+        if (lu_factor(n, A, piv)) {
+            snprintf(err, errlen, "singular static stiffness (a free rigid-body mode: give the "
+                                  "hinged root a spring or use a rotating blade)");
+            return 1;
+        }
+        for (int b = 0; b < RF_NB; b++) {
+            BladeState *bs = &r->b[b];
+            memset(bs, 0, sizeof(*bs));
+            double x[RF_MAX_MODES + 1];
+            for (int i = 0; i < n; i++) rhs[i] = r->F0[i];
+            if (n > r->nm) rhs[r->nm] += p->actuatorStiffness * in->actuatorInput[b];
+            if (p->flapEnabled && n == r->nm)
+                for (int i = 0; i < n; i++) rhs[i] -= r->K[i][r->nm] * in->flapInput[b];
+            memcpy(x, rhs, sizeof(double) * n);
+            lu_solve(n, A, piv, x);
+            for (int i = 0; i < n; i++) bs->z[i] = x[i];
+            if (p->flapEnabled && p->flapModel != FLAP_COUPLED) bs->z[r->nm] = in->flapInput[b];
+        }
+    }
+    /* free-response perturbations, then accelerations consistent with the state */
+    for (int b = 0; b < RF_NB; b++) {
+        BladeState *bs = &r->b[b];
+        for (int k = 0; k < r->nm; k++) bs->z[k] += p->initialModal[k];
+        if (ns > r->nm) bs->z[r->nm] += p->initialFlap;
+    }
+    {
+        double A[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+        int piv[RF_MAX_MODES + 1];
+        for (int i = 0; i < ns; i++)
+            for (int j = 0; j < ns; j++) A[i * ns + j] = r->M[i][j];
+        if (lu_factor(ns, A, piv)) {
+            snprintf(err, errlen, "singular mass matrix (flap.inertia too small?)");
+            return 1;
+        }
+        for (int b = 0; b < RF_NB; b++) {
+            BladeState *bs = &r->b[b];
+            double f[RF_MAX_MODES + 1], rhs[RF_MAX_MODES + 1];
+            BladeAeroSums sums;
+            double psi = 2.0 * PI * b / RF_NB;
+            blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &sums, NULL);
+            for (int i = 0; i < ns; i++) {
+                double acc = r->F0[i] + f[i];
+                for (int j = 0; j < ns; j++) acc -= r->D[i][j] * bs->zd[j] + r->K[i][j] * bs->z[j];
+                if (ns == r->nm && r->nz > r->nm) acc -= r->K[i][r->nm] * bs->z[r->nm];
+                rhs[i] = acc;
+            }
+            if (ns > r->nm) rhs[r->nm] += p->actuatorStiffness * in->actuatorInput[b];
+            lu_solve(ns, A, piv, rhs);
+            for (int i = 0; i < ns; i++) bs->zdd[i] = rhs[i];
+        }
+    }
+    r->revIndex = 0;
+    r->revAccCT = r->revAccB1c = r->revAccB1s = r->revAccN = 0.0;
+    r->revInTrimBlock = 0;
+    r->trimConverged = 0;
+    r->trimIterations = 0;
+    r->trimResidual = 1.0;
+    r->clampCount = 0;
+    return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* one internal step of size h ending at t1                            */
+
+typedef struct {
+    BladeAeroSums sums[RF_NB];
+} StepSums;
+
+static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, int b, double t1,
+                         double h, const double *Aeff, const int *piv, BladeAeroSums *sumsOut)
+{
+    const int nm = r->nm, nz = r->nz;
+    const int ns = n_solve(r, p);
+    BladeState *bs = &r->b[b];
+    const double psi = p->omega * (t1 - r->t0) + 2.0 * PI * b / RF_NB;
+    double z1[RF_MAX_MODES + 1], zd1[RF_MAX_MODES + 1], zdd1[RF_MAX_MODES + 1];
+    double zp[RF_MAX_MODES + 1], zdp[RF_MAX_MODES + 1];
+    double f[RF_MAX_MODES + 1], rhs[RF_MAX_MODES + 1];
+    BladeAeroSums sums;
+
+    /* prescribed flap motion (prescribed or hardware-in-the-loop) */
+    double dP = 0.0, dPd = 0.0, dPdd = 0.0;
+    double ua = 0.0, uad = 0.0, uadd = 0.0;
+    if (p->flapEnabled) {
+        if (p->flapModel == FLAP_COUPLED)
+            input_at(r, r->uNow, r->uPrev, r->uPrev2, b, t1, 2, &ua, &uad, &uadd);
+        else
+            input_at(r, r->dNow, r->dPrev, r->dPrev2, b, t1, 2, &dP, &dPd, &dPdd);
+    }
+    /* predictor parts */
+    for (int i = 0; i < nz; i++) {
+        zp[i] = bs->z[i] + h * bs->zd[i] + 0.25 * h * h * bs->zdd[i];
+        zdp[i] = bs->zd[i] + 0.5 * h * bs->zdd[i];
+        zdd1[i] = bs->zdd[i];
+    }
+    if (nz > nm && ns == nm) {
+        zdd1[nm] = dPdd;
+    }
+    const int iterMax = (p->rho > 0.0) ? p->maxIterations : 1;
+    for (int it = 0; it < iterMax; it++) {
+        for (int i = 0; i < nz; i++) {
+            z1[i] = zp[i] + 0.25 * h * h * zdd1[i];
+            zd1[i] = zdp[i] + 0.5 * h * zdd1[i];
+        }
+        if (nz > nm && ns == nm) {
+            z1[nm] = dP;
+            zd1[nm] = dPd;
+            zdd1[nm] = dPdd;
+        }
+        blade_forcing(r, p, in, b, psi, z1, zd1, zdd1, f, &sums, NULL);
+        for (int i = 0; i < ns; i++) {
+            double acc = r->F0[i] + f[i];
+            for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdp[j] + r->K[i][j] * zp[j];
+            /* prescribed flap: its motion forces the blade rows */
+            if (nz > nm && ns == nm)
+                acc -= r->M[i][nm] * dPdd + r->D[i][nm] * dPd + r->K[i][nm] * dP;
+            rhs[i] = acc;
+        }
+        if (ns > nm) rhs[nm] += p->actuatorStiffness * ua + p->actuatorDamping * uad;
+        lu_solve(ns, Aeff, piv, rhs);
+        double change = 0.0, scale = 1e-30;
+        for (int i = 0; i < ns; i++) {
+            change = fmax(change, fabs(rhs[i] - zdd1[i]));
+            scale = fmax(scale, fabs(rhs[i]));
+            zdd1[i] = rhs[i];
+        }
+        if (change <= p->iterTolerance * scale) break;
+    }
+    for (int i = 0; i < nz; i++) {
+        bs->z[i] = zp[i] + 0.25 * h * h * zdd1[i];
+        bs->zd[i] = zdp[i] + 0.5 * h * zdd1[i];
+        bs->zdd[i] = zdd1[i];
+    }
+    if (nz > nm && ns == nm) {
+        bs->z[nm] = dP;
+        bs->zd[nm] = dPd;
+        bs->zdd[nm] = dPdd;
+    }
+    *sumsOut = sums;
+    return 0;
+}
+
+/* inflow update over one step from the blade aerodynamic sums */
+static void inflow_update(Rotor *r, const RotorParams *p, const RotorInputs *in,
+                          const BladeAeroSums *sums, double h)
+{
+    if (p->rho <= 0.0) return;
+    const double R = p->radius, Om = p->omega;
+    const double q = p->rho * PI * R * R * (Om * R) * (Om * R);
+    double T = 0.0, L = 0.0, Mm = 0.0;
+    for (int b = 0; b < RF_NB; b++) {
+        T += sums[b].thrust;
+        L += sums[b].rollM;
+        Mm += sums[b].pitchM;
+    }
+    const double CT = T / q, CL = L / (q * R), CM = Mm / (q * R);
+    const double dpsi = Om * h;
+    const double mu = in->advanceRatio, ad = in->shaftAngle;
+    if (p->inflowModel == INFLOW_PITT_PETERS) {
+        InflowState rate;
+        inflow_pitt_peters_rates(&r->inflow, CT, CL, CM, mu, ad, &rate);
+        r->inflow.lambda0 += dpsi * rate.lambda0;
+        r->inflow.lambdaC += dpsi * rate.lambdaC;
+        r->inflow.lambdaS += dpsi * rate.lambdaS;
+        r->ctFiltered = CT;
+        r->clFiltered = CL;
+        r->cmFiltered = CM;
+    } else {
+        /* quasi-steady momentum inflow on the thrust low-passed over about a
+         * quarter revolution (breaks the algebraic loop, keeps Nb/rev out) */
+        double a = fmin(1.0, dpsi / (0.5 * PI));
+        r->ctFiltered += a * (CT - r->ctFiltered);
+        if (p->inflowModel == INFLOW_DREES)
+            inflow_drees(r->ctFiltered, mu, ad, &r->inflow);
+        else {
+            r->inflow.lambda0 = inflow_momentum(r->ctFiltered, mu, ad);
+            r->inflow.lambdaC = r->inflow.lambdaS = 0.0;
+        }
+    }
+}
+
+/* Lock number and flapping-frequency based trim Jacobian (rigid blade). */
+static void trim_update(Rotor *r, const RotorParams *p, const RotorInputs *in)
+{
+    const double R = p->radius;
+    double Ib = 0.0;
+    for (int s = 0; s < p->nStations; s++) {
+        double x = r->stX[s] - p->blade.rootOffset;
+        Ib += r->stProps[s].mass * x * x * r->stW[s];
+    }
+    const double a = (r->airfoil.model == AIRFOIL_ANALYTIC) ? r->airfoil.liftSlope : 5.73;
+    const double gam = p->rho * a * p->chord * pow(R, 4) / fmax(Ib, 1e-9);
+    double nu2 = 1.0;
+    for (int k = 0; k < r->nm; k++)
+        if (r->modal.type[k] == MODE_FLAP) {
+            nu2 = pow(r->modal.freq[k] / p->omega, 2);
+            break;
+        }
+    const double mu = in->advanceRatio;
+    const double g = gam / 8.0, dlt = nu2 - 1.0;
+    /* flapping response to cyclic: [dlt g; -g dlt][b1c; b1s] = g [th1c; th1s (1 + 1.5 mu^2)...] */
+    const double det = dlt * dlt + g * g;
+    /* d(b1c,b1s)/d(th1c,th1s) = inv([[dlt, g],[-g, dlt]]) * g */
+    double J11 = g * dlt / det, J12 = -g * g / det;
+    double J21 = g * g / det, J22 = g * dlt / det;
+    const double dCTs = a / 6.0 * (1.0 + 1.5 * mu * mu) * 0.5; /* inflow roughly halves it */
+    const double ctsErr = r->lastCTsigma - p->trimTargetCTsigma;
+    r->theta0 -= p->trimGain * ctsErr / dCTs;
+    /* solve J [d1c d1s] = -[b1c b1s] */
+    const double dj = J11 * J22 - J12 * J21;
+    double d1c = -(J22 * r->lastB1c - J12 * r->lastB1s) / dj;
+    double d1s = -(-J21 * r->lastB1c + J11 * r->lastB1s) / dj;
+    r->theta1c += p->trimGain * d1c;
+    r->theta1s += p->trimGain * d1s;
+    r->trimIterations++;
+}
+
+static void revolution_bookkeeping(Rotor *r, const RotorParams *p, const RotorInputs *in,
+                                   const BladeAeroSums *sums, double psi1, double h)
+{
+    /* accumulate CT and blade-1 tip flapping harmonics over the revolution */
+    const double R = p->radius, Om = p->omega;
+    const double q = p->rho * PI * R * R * (Om * R) * (Om * R);
+    double T = 0.0;
+    for (int b = 0; b < RF_NB; b++) T += sums[b].thrust;
+    const double beta = msum(&r->tipShape, SH_W, r->b[0].z, r->nm) / (R - p->blade.rootOffset);
+    const double dpsi = Om * h;
+    r->revAccCT += (q > 0 ? T / q : 0.0) * dpsi;
+    r->revAccB1c += beta * cos(psi1) * dpsi;
+    r->revAccB1s += beta * sin(psi1) * dpsi;
+    r->revAccN += dpsi;
+    if (r->revAccN >= 2.0 * PI * (1.0 - 1e-9)) {
+        r->lastCTsigma = r->revAccCT / r->revAccN / r->sigma;
+        r->lastB1c = r->revAccB1c / PI * (2.0 * PI / r->revAccN);
+        r->lastB1s = r->revAccB1s / PI * (2.0 * PI / r->revAccN);
+        r->revAccCT = r->revAccB1c = r->revAccB1s = r->revAccN = 0.0;
+        r->revIndex++;
+        if (p->trimMode == 1) {
+            double res = fmax(fabs(r->lastCTsigma / p->trimTargetCTsigma - 1.0),
+                              fmax(fabs(r->lastB1c), fabs(r->lastB1s)) / (PI / 180.0) * 1e-2);
+            r->trimResidual = res;
+            r->trimConverged = res < p->trimTolerance;
+            r->revInTrimBlock++;
+            if (r->revInTrimBlock >= p->trimRevsPerUpdate) {
+                r->revInTrimBlock = 0;
+                if (!r->trimConverged) trim_update(r, p, in);
+            }
+        }
+    }
+}
+
+int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEnd, char *err,
+               size_t errlen)
+{
+    /* input history (one record per communication point) */
+    if (tEnd <= r->time) {
+        snprintf(err, errlen, "communication step size %g s: must be > 0", tEnd - r->time);
+        return 1;
+    }
+    for (int i = 0; i < RF_NB; i++) {
+        if (!isfinite(in->actuatorInput[i]) || !isfinite(in->flapInput[i])) {
+            snprintf(err, errlen, "actuator.input[%d] = %g, flap.deflectionInput[%d] = %g: must be finite",
+                     i + 1, in->actuatorInput[i], i + 1, in->flapInput[i]);
+            return 1;
+        }
+    }
+    if (r->time > r->tNow) { /* a new communication point: shift the input history */
+        r->tPrev2 = r->tPrev;
+        r->tPrev = r->tNow;
+        memcpy(r->uPrev2, r->uPrev, sizeof(r->uPrev));
+        memcpy(r->dPrev2, r->dPrev, sizeof(r->dPrev));
+        memcpy(r->uPrev, r->uNow, sizeof(r->uNow));
+        memcpy(r->dPrev, r->dNow, sizeof(r->dNow));
+        if (r->nHist < 2) r->nHist++;
+        r->tNow = r->time;
+    }
+    memcpy(r->uNow, in->actuatorInput, sizeof(r->uNow));
+    memcpy(r->dNow, in->flapInput, sizeof(r->dNow));
+    if (p->trimMode == 0) {
+        r->theta0 = in->collective;
+        r->theta1c = in->lateralCyclic;
+        r->theta1s = in->longitudinalCyclic;
+    }
+
+    const double hN = r->hNominal;
+    const int ns = n_solve(r, p);
+    while (r->time < tEnd - 1e-12 * hN) {
+        /* next grid point */
+        long k1 = r->stepIndex + 1;
+        double tGrid = r->t0 + k1 * hN;
+        double t1 = tGrid;
+        int onGrid = 1;
+        if (t1 > tEnd + 1e-9 * hN) {
+            t1 = tEnd;
+            onGrid = 0;
+        } else if (fabs(t1 - tEnd) <= 1e-9 * hN) {
+            t1 = tGrid;
+        }
+        double h = t1 - r->time;
+        const double *A = r->Aeff;
+        const int *piv = r->piv;
+        double Atmp[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+        int pivTmp[RF_MAX_MODES + 1];
+        if (fabs(h - hN) > 1e-12 * hN) {
+            if (build_effective(r, h, Atmp, pivTmp, ns)) {
+                snprintf(err, errlen, "singular effective matrix at step %g s", h);
+                return 1;
+            }
+            A = Atmp;
+            piv = pivTmp;
+        }
+        BladeAeroSums sums[RF_NB];
+        for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, &sums[b]);
+        for (int b = 0; b < RF_NB; b++) r->clampCount += sums[b].clamped;
+        inflow_update(r, p, in, sums, h);
+        revolution_bookkeeping(r, p, in, sums, p->omega * (t1 - r->t0), h);
+        r->time = t1;
+        if (onGrid) r->stepIndex = k1;
+        /* a partial step that ends exactly where tEnd is: time stays off grid */
+        for (int b = 0; b < RF_NB; b++)
+            for (int i = 0; i < r->nz; i++)
+                if (!isfinite(r->b[b].z[i]) || !isfinite(r->b[b].zd[i])) {
+                    snprintf(err, errlen,
+                             "the solution diverged at t = %g s (blade %d, DOF %d); reduce the "
+                             "step (solver.stepsPerRev) or check the inputs",
+                             t1, b + 1, i + 1);
+                    return 1;
+                }
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* loads and outputs                                                  */
+
+static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in,
+                            RotorOutputs *out)
+{
+    const int nm = r->nm;
+    const double Om = p->omega, R = p->radius;
+    const double psi0 = Om * (r->time - r->t0);
+    memset(out, 0, sizeof(*out));
+    out->azimuth = fmod(psi0, 2.0 * PI);
+    if (out->azimuth < 0) out->azimuth += 2.0 * PI;
+    double th, thd, thdd;
+    double jac = 0.0;
+    double T = 0.0, Q = 0.0;
+    for (int b = 0; b < RF_NB; b++) {
+        const BladeState *bs = &r->b[b];
+        const double psi = psi0 + 2.0 * PI * b / RF_NB;
+        control_pitch(r, Om, psi, &th, &thd, &thdd);
+        double f[RF_MAX_MODES + 1];
+        BladeAeroSums sums;
+        BladeAeroDist dist;
+        memset(&dist, 0, sizeof(dist));
+        blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &sums, &dist);
+        /* force summation in the rotating frame about the hub centre */
+        double F[3] = {0, 0, 0}, Mo[3] = {0, 0, 0};
+        double gF[RF_MAX_GAUGES][3], gM[RF_MAX_GAUGES][3];
+        memset(gF, 0, sizeof(gF));
+        memset(gM, 0, sizeof(gM));
+        double gpos[RF_MAX_GAUGES][3];
+        for (int g = 0; g < p->nGauges; g++) {
+            gpos[g][0] = p->gaugeRadius[g] * R + msum(&r->gaugeShape[g], SH_U, bs->z, nm);
+            gpos[g][1] = msum(&r->gaugeShape[g], SH_V, bs->z, nm);
+            gpos[g][2] = msum(&r->gaugeShape[g], SH_W, bs->z, nm);
+        }
+        for (int s = 0; s < p->nStations; s++) {
+            const BladeShape *sh = &r->stShape[s];
+            const SectionProps *sp = &r->stProps[s];
+            const double x = r->stX[s], w = r->stW[s], m = sp->mass, eg = sp->cg_offset;
+            const double u = msum(sh, SH_U, bs->z, nm), v = msum(sh, SH_V, bs->z, nm);
+            const double ww = msum(sh, SH_W, bs->z, nm);
+            const double ud = msum(sh, SH_U, bs->zd, nm), vd = msum(sh, SH_V, bs->zd, nm);
+            const double udd = msum(sh, SH_U, bs->zdd, nm), vdd = msum(sh, SH_V, bs->zdd, nm);
+            const double wdd = msum(sh, SH_W, bs->zdd, nm);
+            const double phi = msum(sh, SH_PHI, bs->z, nm), phidd = msum(sh, SH_PHI, bs->zdd, nm);
+            const double thx = th + r->stTheta[s] + phi, thxdd = thdd + phidd;
+            const double ct = cos(thx), st = sin(thx);
+            double fx = m * Om * Om * (x + u) + 2.0 * m * Om * vd - m * udd;
+            double fy = m * Om * Om * (v + eg * ct) - 2.0 * m * Om * ud - m * (vdd - eg * st * thxdd);
+            double fz = -m * (wdd + eg * ct * thxdd);
+            double mx = -sp->I_polar * (thxdd + Om * Om * st * ct) - m * eg * ct * wdd;
+            fx *= w; fy *= w; fz *= w; mx *= w;
+            fz += w * dist.Fz[s];
+            fy += w * dist.Fy[s];
+            mx += w * dist.Mx[s];
+            const double pos[3] = {x + u, v, ww};
+            F[0] += fx; F[1] += fy; F[2] += fz;
+            Mo[0] += pos[1] * fz - pos[2] * fy + mx;
+            Mo[1] += pos[2] * fx - pos[0] * fz;
+            Mo[2] += pos[0] * fy - pos[1] * fx;
+            for (int g = 0; g < p->nGauges; g++) {
+                if (x <= p->gaugeRadius[g] * R) continue;
+                double rr[3] = {pos[0] - gpos[g][0], pos[1] - gpos[g][1], pos[2] - gpos[g][2]};
+                gM[g][0] += rr[1] * fz - rr[2] * fy + mx;
+                gM[g][1] += rr[2] * fx - rr[0] * fz;
+                gM[g][2] += rr[0] * fy - rr[1] * fx;
+            }
+        }
+        /* flap: aerodynamic increments and the inertial coupling loads */
+        if (p->flapEnabled) {
+            const double sf = p->flapFirstMoment / p->flapSpan, jf = p->flapInertia / p->flapSpan;
+            for (int g = 0; g < RF_FLAP_POINTS; g++) {
+                const BladeShape *sh = &r->fpShape[g];
+                const double x = r->fpX[g], w = r->fpW[g];
+                FlapSectionMatrices fm;
+                flap_section_matrices(x, th + r->fpTheta[g], p->precone, r->hingeD, sf, jf, Om, &fm);
+                double Qv[FQ_N], Qd[FQ_N], Qdd[FQ_N];
+                for (int i = 0; i < 6; i++) {
+                    Qv[i] = msum(sh, FQ_TO_SH[i], bs->z, nm);
+                    Qd[i] = msum(sh, FQ_TO_SH[i], bs->zd, nm);
+                    Qdd[i] = msum(sh, FQ_TO_SH[i], bs->zdd, nm);
+                }
+                Qv[FQ_D] = bs->z[nm]; Qd[FQ_D] = bs->zd[nm]; Qdd[FQ_D] = bs->zdd[nm];
+                /* generalized inertial load on each blade coordinate: -(M Q'' + (G-G^T) Q' + K Q - F),
+                 * only the delta-involving couplings (rows 0..5, column delta) */
+                double gl[6];
+                for (int i = 0; i < 6; i++)
+                    gl[i] = -(fm.M[i][FQ_D] * Qdd[FQ_D] + (fm.G[i][FQ_D] - fm.G[FQ_D][i]) * Qd[FQ_D] +
+                              fm.K[i][FQ_D] * Qv[FQ_D]) * w;
+                double fx = gl[FQ_U], fy = gl[FQ_V], fz = gl[FQ_W] + w * dist.fpFz[g];
+                double mx = gl[FQ_PHI] + w * dist.fpMx[g];
+                double my = -gl[FQ_W1], mz = gl[FQ_V1];
+                const double pos[3] = {x + Qv[FQ_U], Qv[FQ_V], Qv[FQ_W]};
+                F[0] += fx; F[1] += fy; F[2] += fz;
+                Mo[0] += pos[1] * fz - pos[2] * fy + mx;
+                Mo[1] += pos[2] * fx - pos[0] * fz + my;
+                Mo[2] += pos[0] * fy - pos[1] * fx + mz;
+                for (int gg = 0; gg < p->nGauges; gg++) {
+                    if (x <= p->gaugeRadius[gg] * R) continue;
+                    double rr[3] = {pos[0] - gpos[gg][0], pos[1] - gpos[gg][1], pos[2] - gpos[gg][2]};
+                    gM[gg][0] += rr[1] * fz - rr[2] * fy + mx;
+                    gM[gg][1] += rr[2] * fx - rr[0] * fz + my;
+                    gM[gg][2] += rr[0] * fy - rr[1] * fx + mz;
+                }
+                (void)Qdd;
+            }
+        }
+        (void)gF;
+        /* to the fixed hub frame: e_x(rot) = (cos psi, sin psi, 0), e_y(rot) = (-sin psi, cos psi, 0) */
+        const double c = cos(psi), s = sin(psi);
+        out->hubForce[0] += c * F[0] - s * F[1];
+        out->hubForce[1] += s * F[0] + c * F[1];
+        out->hubForce[2] += F[2];
+        out->hubMoment[0] += c * Mo[0] - s * Mo[1];
+        out->hubMoment[1] += s * Mo[0] + c * Mo[1];
+        out->hubMoment[2] += Mo[2];
+        T += sums.thrust;
+        Q += sums.torque;
+        if (b == 0) {
+            out->tipFlap = msum(&r->tipShape, SH_W, bs->z, nm);
+            out->tipLag = msum(&r->tipShape, SH_V, bs->z, nm);
+            out->tipTwist = msum(&r->tipShape, SH_PHI, bs->z, nm);
+            for (int g = 0; g < p->nGauges; g++) {
+                out->gaugeFlapMoment[g] = -gM[g][1];
+                out->gaugeChordMoment[g] = gM[g][2];
+                out->gaugeTorsionMoment[g] = gM[g][0];
+            }
+        }
+        /* flap outputs */
+        if (p->flapEnabled) {
+            const double d = bs->z[nm], dd = bs->zd[nm], ddd = bs->zdd[nm];
+            double ua = 0, uad = 0, uadd = 0;
+            input_at(r, r->uNow, r->uPrev, r->uPrev2, b, r->time, 2, &ua, &uad, &uadd);
+            out->flapDeflection[b] = d;
+            out->flapRate[b] = dd;
+            /* hinge moment: everything acting on the flap except the actuator and
+             * the flap's own hinge inertia I_f delta'' (the bench load in HIL) */
+            double Hin = sums.hinge + r->F0[nm];
+            for (int j = 0; j < nm; j++)
+                Hin -= r->M[nm][j] * bs->zdd[j] + r->D[nm][j] * bs->zd[j] + r->K[nm][j] * bs->z[j];
+            double Kff = r->K[nm][nm], Dff = r->D[nm][nm];
+            if (p->flapModel == FLAP_COUPLED) {
+                Kff -= p->actuatorStiffness;
+                Dff -= p->actuatorDamping;
+            }
+            Hin -= Kff * d + Dff * dd;
+            Hin -= r->phiThetaCoupling * thdd;
+            (void)ddd;
+            out->hingeMoment[b] = Hin;
+            if (p->flapModel == FLAP_COUPLED) {
+                double tau = p->actuatorStiffness * (ua - d) + p->actuatorDamping * (uad - dd);
+                out->actuatorMoment[b] = tau;
+                out->actuatorPower[b] = tau * uad;
+            } else {
+                /* the actuator drives the flap directly: moment = I_f delta'' - H */
+                double tau = r->M[nm][nm] * ddd - Hin;
+                out->actuatorMoment[b] = tau;
+                out->actuatorPower[b] = tau * dd;
+            }
+        }
+        /* Jacobi integral (rotating-frame energy) of the in-vacuo linear system */
+        {
+            const int n = r->nz;
+            double e2 = 0.0;
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++)
+                    e2 += 0.5 * bs->zd[i] * r->M[i][j] * bs->zd[j] + 0.5 * bs->z[i] * r->K[i][j] * bs->z[j];
+            for (int i = 0; i < n; i++) e2 -= r->F0[i] * bs->z[i];
+            jac += e2;
+        }
+    }
+    out->jacobiIntegral = jac;
+    out->thrust = T;
+    out->torque = Q;
+    out->power = Q * Om;
+    const double q = p->rho * PI * R * R * (Om * R) * (Om * R);
+    out->CT = q > 0 ? T / q : 0.0;
+    out->CTsigma = out->CT / r->sigma;
+    out->lambda0 = r->inflow.lambda0;
+    out->lambdaC = r->inflow.lambdaC;
+    out->lambdaS = r->inflow.lambdaS;
+    out->collectiveUsed = r->theta0;
+    out->lateralCyclicUsed = r->theta1c;
+    out->longitudinalCyclicUsed = r->theta1s;
+    out->flapping1c = r->lastB1c;
+    out->flapping1s = r->lastB1s;
+    out->trimConverged = r->trimConverged;
+    out->trimResidual = r->trimResidual;
+    out->trimIterations = r->trimIterations;
+    out->revolutions = (int)r->revIndex;
+    out->clampCount = r->clampCount;
+}
+
+void rotor_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in, RotorOutputs *out)
+{
+    compute_outputs(r, p, in, out);
+}

@@ -1,0 +1,169 @@
+/*
+ * rotor.h -- the assembled rotor: Nb identical elastic blades (modal
+ * reduction of blade_fe), a trailing-edge flap with its own hinge DOF and
+ * actuator on each, section and flap aerodynamics, inflow, wind-tunnel trim
+ * and fixed-frame hub loads.  Explicit inputs, parameters, states and
+ * outputs (OpenFAST style).  Pure physics: no FMI.  Plain data throughout.
+ */
+#ifndef ROTOR_H
+#define ROTOR_H
+
+#include <stddef.h>
+#include "rf_limits.h"
+#include "blade_fe.h"
+#include "airfoil.h"
+#include "inflow.h"
+#include "flap_dyn.h"
+
+#define RF_FLAP_POINTS 4     /* Gauss points over the flap span */
+#define RF_SHAPE_POINTS 11   /* points of the exported mode shapes */
+
+typedef enum { FLAP_COUPLED = 1, FLAP_PRESCRIBED = 2, FLAP_HIL = 3 } FlapModel;
+
+typedef struct {
+    /* rotor */
+    double radius, chord, omega, twist, precone;
+    double rho, soundSpeed;
+    double elasticAxis;      /* chord fraction aft of the leading edge (0.25 = quarter chord) */
+    /* blade structure */
+    BladeConfig blade;       /* radius, omega, theta0, twist, precone are filled from the above */
+    /* flap */
+    int flapModel;
+    int flapEnabled;         /* 0: blade without flap (no flap DOF) */
+    double flapMidspan;      /* r/R */
+    double flapSpan;         /* m */
+    double flapChordRatio;   /* hinge to trailing edge, fraction of chord */
+    double flapOverhang;     /* ahead of the hinge, fraction of chord */
+    double flapFirstMoment;  /* S_f, kg m, whole flap, about the hinge */
+    double flapInertia;      /* I_f, kg m2, whole flap, about the hinge */
+    double actuatorStiffness, actuatorDamping;
+    /* aerodynamics */
+    int nStations;
+    int inflowModel;         /* InflowModel */
+    double tipLoss;          /* B: lift acts only inboard of B R (1 = none) */
+    /* trim */
+    int trimMode;            /* 0 controls as inputs, 1 wind-tunnel trim */
+    double trimTargetCTsigma;
+    double trimGain;         /* relaxation 0 < g <= 1 */
+    double trimTolerance;    /* on CT/sigma (relative) and flapping (rad) */
+    int trimRevsPerUpdate;
+    /* solver */
+    int stepsPerRev;
+    int maxIterations;
+    double iterTolerance;
+    /* free-response initial perturbations (added to the static equilibrium) */
+    double initialModal[RF_MAX_MODES];
+    double initialFlap;
+    /* loads */
+    int nGauges;
+    double gaugeRadius[RF_MAX_GAUGES]; /* r/R */
+} RotorParams;
+
+typedef struct {
+    double collective, lateralCyclic, longitudinalCyclic; /* theta0, theta1c, theta1s */
+    double advanceRatio, shaftAngle;                      /* shaft angle: forward tilt + */
+    double actuatorInput[RF_NB];                          /* delta_a */
+    double flapInput[RF_NB];                              /* prescribed / measured delta_f */
+} RotorInputs;
+
+typedef struct {
+    double azimuth;
+    double hubForce[3], hubMoment[3];
+    double thrust, power, torque, CT, CTsigma;
+    double flapDeflection[RF_NB], flapRate[RF_NB], hingeMoment[RF_NB], actuatorPower[RF_NB];
+    double actuatorMoment[RF_NB];
+    double tipFlap, tipLag, tipTwist;          /* blade 1 tip deflections (m, m, rad) */
+    double gaugeFlapMoment[RF_MAX_GAUGES], gaugeChordMoment[RF_MAX_GAUGES],
+        gaugeTorsionMoment[RF_MAX_GAUGES];     /* blade 1, N m */
+    double lambda0, lambdaC, lambdaS;
+    double jacobiIntegral;                     /* rotating-frame energy, all blades (J) */
+    double collectiveUsed, lateralCyclicUsed, longitudinalCyclicUsed;
+    double flapping1c, flapping1s;             /* first-harmonic tip flapping of the last revolution, rad */
+    int trimConverged;
+    double trimResidual;
+    int trimIterations;
+    int revolutions;
+    int clampCount;                            /* table look-ups clamped so far */
+} RotorOutputs;
+
+/* Per-blade dynamic state: z = (q[0..nm-1], delta_f) */
+typedef struct {
+    double z[RF_MAX_MODES + 1], zd[RF_MAX_MODES + 1], zdd[RF_MAX_MODES + 1];
+} BladeState;
+
+typedef struct {
+    /* derived at initialization */
+    BladeProps props;
+    BladeModal modal;
+    AirfoilData airfoil;
+    SectionGeom geom, geomFlap;
+    int nm, nz;                       /* modes, DOFs per blade (nm + flap) */
+    double sigma;                     /* solidity */
+    double stX[RF_MAX_STATIONS], stW[RF_MAX_STATIONS];
+    BladeShape stShape[RF_MAX_STATIONS];
+    SectionProps stProps[RF_MAX_STATIONS];
+    double stTheta[RF_MAX_STATIONS];  /* built-in pitch (twist) at the station */
+    double fpX[RF_FLAP_POINTS], fpW[RF_FLAP_POINTS];
+    BladeShape fpShape[RF_FLAP_POINTS];
+    double fpTheta[RF_FLAP_POINTS];
+    BladeShape tipShape;
+    BladeShape gaugeShape[RF_MAX_GAUGES];
+    /* per-blade structural matrices in (q, delta): M z'' + D z' + K z = F0 + f */
+    double M[RF_MAX_MODES + 1][RF_MAX_MODES + 1];
+    double D[RF_MAX_MODES + 1][RF_MAX_MODES + 1];
+    double K[RF_MAX_MODES + 1][RF_MAX_MODES + 1];
+    double F0[RF_MAX_MODES + 1];
+    double phiThetaCoupling;          /* flap-row coefficient of the control pitch acceleration */
+    double hingeD;                    /* flap hinge aft of the elastic axis, m */
+    /* Newmark effective matrix for the nominal step */
+    double hNominal;
+    double Aeff[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    int piv[RF_MAX_MODES + 1];
+    /* exported mode shapes */
+    double shapeR[RF_SHAPE_POINTS];
+    double shapeW[RF_MAX_MODES][RF_SHAPE_POINTS], shapeV[RF_MAX_MODES][RF_SHAPE_POINTS],
+        shapePhi[RF_MAX_MODES][RF_SHAPE_POINTS];
+
+    /* states */
+    double t0;                        /* start time */
+    long stepIndex;                   /* internal grid index of the current time */
+    double time;
+    BladeState b[RF_NB];
+    InflowState inflow;
+    double ctFiltered, clFiltered, cmFiltered; /* aerodynamic coefficients fed to the inflow */
+    /* input history for extrapolation (actuator and prescribed flap inputs) */
+    double uPrev[RF_NB], uPrev2[RF_NB], dPrev[RF_NB], dPrev2[RF_NB];
+    double tPrev, tPrev2;
+    int nHist;
+    double uNow[RF_NB], dNow[RF_NB], tNow;
+    /* trim */
+    double theta0, theta1c, theta1s;
+    double revAccCT, revAccB1c, revAccB1s, revAccN;
+    int revInTrimBlock;
+    long revIndex;
+    double trimJ[3][3];
+    int trimConverged, trimIterations;
+    double trimResidual, lastCTsigma, lastB1c, lastB1s;
+    int clampCount;
+} Rotor;
+
+/* Builds everything derived from the parameters and sets the initial state.
+ * Returns 0 or nonzero with err naming parameter, value and allowed range. */
+int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double startTime,
+               char *err, size_t errlen);
+
+/* Advances from r->time to tEnd on the fixed azimuth grid (partial steps at
+ * the ends).  Inputs are those set for this communication interval. */
+int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEnd, char *err,
+               size_t errlen);
+
+/* Computes the outputs at the current time (no state change). */
+void rotor_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in, RotorOutputs *out);
+
+/* Fills default parameters (MDART / MD-900). */
+void rotor_default_params(RotorParams *p);
+
+/* Checks parameters: 0 or nonzero with a message. */
+int rotor_check_params(const RotorParams *p, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,152 @@
+"""The ``rotorflap`` command line.
+
+    rotorflap run SCENARIO [--out DIR] [--scheduler ADDRESS] [--workers N] [--no-plots]
+    rotorflap modes [SCENARIO] [--out DIR]
+    rotorflap sweep SCENARIO [--out DIR] [--scheduler ADDRESS] [--workers N]
+    rotorflap export-ssp SCENARIO [--out FILE]
+    rotorflap hil SCENARIO [...]        (harness.can.bridge)
+
+Exit status: 0 success, 1 simulation failure, 2 usage or scenario error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+DEFAULT_MODES = Path(__file__).resolve().parent.parent / "scenarios" / "modes_mdart.toml"
+
+
+def _out_dir(scn: object, out: str | None) -> Path:
+    if out:
+        return Path(out)
+    d = getattr(scn.output, "dir", None)
+    return Path(d) if d else Path("results") / scn.name
+
+
+def _load(path: str) -> object:
+    from harness.scenario import load_scenario
+
+    return load_scenario(path)
+
+
+def _add_cluster(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="address of a running Dask scheduler (e.g. tcp://host:8786); used unchanged")
+    p.add_argument("--workers", metavar="N", type=int, default=None,
+                   help="workers of the local Dask cluster (default: one per core; 0 = serial, no Dask)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rotorflap", description="RotorFlap scenario runner (FMU co-simulation harness)")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="run a scenario and write its results folder",
+                       description="Run a scenario file (any kind; kind = 'sweep' runs the sweep on Dask) and write "
+                                   "scenario.toml, summary.json, CSV and PNG to the results folder.")
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML file")
+    p.add_argument("--out", metavar="DIR", help="results folder (default: results/<scenario name>)")
+    p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    _add_cluster(p)
+
+    p = sub.add_parser("modes", help="print the rotating natural frequencies (and write the fan plot)",
+                       description="Modal table of the blade at the nominal rotor speed and fan plot data.")
+    p.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
+                   help=f"scenario TOML file (default: {DEFAULT_MODES.name})")
+    p.add_argument("--out", metavar="DIR", help="also write a results folder here")
+
+    p = sub.add_parser("sweep", help="run a kind = 'sweep' scenario on Dask (resumable)",
+                       description="Run a sweep scenario; finished points are kept in DIR/points/ and not recomputed "
+                                   "when the same sweep is run again.")
+    p.add_argument("scenario", metavar="SCENARIO", help="sweep scenario TOML file")
+    p.add_argument("--out", metavar="DIR", help="results folder (default: results/<scenario name>)")
+    p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    _add_cluster(p)
+
+    p = sub.add_parser("export-ssp", help="write an SSP 1.0 archive (both FMUs, connections, parameters)",
+                       description="Export the rotor + controller system of a scenario as an SSP 1.0 .ssp archive "
+                                   "(runs in libcosim / OSP without the harness).")
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML file")
+    p.add_argument("--out", metavar="FILE", help="output .ssp file (default: <scenario name>.ssp)")
+
+    p = sub.add_parser("hil", help="hardware-in-the-loop over CAN (harness.can.bridge)", add_help=False,
+                       description="Delegates to harness.can.bridge:main; see `rotorflap hil --help`.")
+    p.add_argument("args", nargs=argparse.REMAINDER, help="arguments for the CAN bridge")
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "hil":
+        try:
+            from harness.can.bridge import main as hil_main  # written by the HIL developer
+        except ImportError as e:
+            print(f"rotorflap hil: the CAN bridge (harness.can.bridge) is not available: {e}", file=sys.stderr)
+            return 2
+        return int(hil_main(argv[1:]) or 0)
+    args = build_parser().parse_args(argv)
+    from harness.cosim import CosimError
+    from harness.scenario import ScenarioError
+
+    try:
+        return _dispatch(args)
+    except ScenarioError as e:
+        print(f"rotorflap: {e}", file=sys.stderr)
+        return 2
+    except (CosimError, FileNotFoundError) as e:
+        print(f"rotorflap: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("rotorflap: interrupted (finished files are complete; rerun to resume a sweep)", file=sys.stderr)
+        return 130
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    from harness import runs
+
+    if args.command in ("run", "sweep"):
+        scn = _load(args.scenario)
+        out = _out_dir(scn, args.out)
+        if scn.kind == "sweep":
+            from harness.sweep import run_sweep
+
+            s = run_sweep(scn, out, scheduler=args.scheduler, workers=args.workers,
+                          progress=not args.no_progress, plots=not args.no_plots)
+            print(f"{scn.name}: {s['ok']}/{s['points']} points ok -> {out}")
+            return 0 if s["failed"] == 0 else 1
+        if args.command == "sweep":
+            print(f"rotorflap: {args.scenario}: kind is '{scn.kind}', not 'sweep'", file=sys.stderr)
+            return 2
+        res = runs.run_scenario(scn)
+        runs.write_result(res, scn, out, plots=not args.no_plots)
+        if scn.kind == "modes":
+            print(runs.format_modes(res.summary))
+        print(f"{scn.name}: {scn.kind} done -> {out}")
+        return 0
+    if args.command == "modes":
+        from harness.scenario import with_overrides
+
+        scn = _load(args.scenario or str(DEFAULT_MODES))
+        if scn.kind != "modes":
+            scn = with_overrides(scn, {}, kind="modes")
+        res = runs.run_modes(scn)
+        print(runs.format_modes(res.summary))
+        if args.out:
+            runs.write_result(res, scn, Path(args.out))
+        return 0
+    if args.command == "export-ssp":
+        from harness.ssp import export_ssp
+
+        scn = _load(args.scenario)
+        out = Path(args.out) if args.out else Path(f"{scn.name}.ssp")
+        export_ssp(scn, out)
+        print(f"wrote {out}")
+        return 0
+    raise AssertionError(args.command)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

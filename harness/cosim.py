@@ -1,0 +1,453 @@
+"""Co-simulation master over fmpy for RotorFlap.fmu and MulticyclicController.fmu.
+
+* :class:`FmuInstance` wraps ``fmpy.fmi2.FMU2Slave``: set/get by variable name, step,
+  get/set/free/serialize FMU state, FMU log messages collected for error reports.
+* :class:`RotorMaster` runs the rotor (and optionally the controller) with a fixed
+  communication step of ``2 pi / (Omega * steps_per_rev)``.  Coupling (Jacobi, by name, see
+  :mod:`harness.names`): rotor ``hub.force[1..3]``, ``hub.moment[1..2]``, ``rotor.azimuth``
+  -> controller inputs; controller ``control.output[i]`` -> rotor ``actuator.input[i]``
+  (flap.model = 1) or ``flap.deflectionInput[i]`` (flap.model = 2).  Without a controller an
+  open-loop command ``u_i(psi_i)`` (a Python callable) drives the same rotor inputs.
+* :func:`identify_T` identifies the transfer matrix T (dz/dtheta, eq. 39's z = Nb/rev cos/sin
+  hub loads, theta = cos/sin of the control harmonics) by FMU-state rollback: save the state
+  at the trimmed point, run ``settle_revs`` with each control perturbed in turn, measure the
+  Nb/rev harmonics over the last revolution, restore.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harness import harmonics as H
+from harness import names as N
+
+CommandFn = Callable[[float], np.ndarray]  # psi of blade 1 (rad) -> command per blade (rad)
+
+
+class CosimError(RuntimeError):
+    """An FMU call failed; the message carries the FMU's log."""
+
+
+def find_fmu(name: str) -> Path:
+    """Path of ``<name>.fmu``: ``rotorflap_fmu.fmu_path(name)`` if the package is
+    installed, else ``$ROTORFLAP_FMU_DIR``, else the newest ``build*/fmus`` of the repo."""
+    env = os.environ.get("ROTORFLAP_FMU_DIR")
+    if env and (Path(env) / f"{name}.fmu").is_file():
+        return Path(env) / f"{name}.fmu"
+    try:
+        import rotorflap_fmu  # type: ignore[import-not-found]
+
+        p = Path(rotorflap_fmu.fmu_path(name))
+        if p.is_file():
+            return p
+    except (ImportError, AttributeError, FileNotFoundError, OSError):
+        pass
+    repo = Path(__file__).resolve().parent.parent
+    cands = sorted(repo.glob(f"build*/fmus/{name}.fmu"), key=lambda p: p.stat().st_mtime, reverse=True)
+    if cands:
+        return cands[0]
+    raise FileNotFoundError(
+        f"{name}.fmu not found: install the package (pip install .), or set ROTORFLAP_FMU_DIR "
+        "to a folder holding the built FMUs"
+    )
+
+
+_EXTRACTED: dict[tuple[str, float], str] = {}
+
+
+def _extract(fmu_path: Path) -> str:
+    """Unzip once per process (per path and mtime)."""
+    from fmpy import extract
+
+    key = (str(fmu_path.resolve()), fmu_path.stat().st_mtime)
+    d = _EXTRACTED.get(key)
+    if d is None or not os.path.isdir(d):
+        d = extract(str(fmu_path), unzipdir=tempfile.mkdtemp(prefix="rotorflap-fmu-"))
+        _EXTRACTED[key] = d
+    return d
+
+
+def cleanup_extracted() -> None:
+    for d in _EXTRACTED.values():
+        shutil.rmtree(d, ignore_errors=True)
+    _EXTRACTED.clear()
+
+
+class FmuInstance:
+    """One FMI 2.0 co-simulation instance, addressed by variable names."""
+
+    def __init__(self, fmu_path: str | Path, instance_name: str | None = None,
+                 start_time: float = 0.0) -> None:
+        from fmpy import calloc, free, read_model_description
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        self.path = Path(fmu_path)
+        self.md = read_model_description(str(self.path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.messages: list[str] = []
+        unzip = _extract(self.path)
+        self.fmu = FMU2Slave(
+            guid=self.md.guid, unzipDirectory=unzip,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name or self.md.coSimulation.modelIdentifier,
+        )
+
+        def logger(_env: Any, name: bytes, status: int, category: bytes, message: bytes) -> None:
+            text = (message or b"").decode("utf-8", "replace")
+            self.messages.append(f"[{status}] {(category or b'').decode()}: {text}")
+            del self.messages[:-50]
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        import contextlib
+        from ctypes import byref
+
+        # fmpy's C proxy formats the printf-style message before our callback sees it; without
+        # it the messages stay unformatted but are still reported
+        with contextlib.suppress(Exception):
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(byref(cb))
+        self._callbacks = cb
+        self._logger = logger
+        self.time = start_time
+        self._initialized = False
+        self._call(self.fmu.instantiate, callbacks=cb, loggingOn=False)
+        self._call(self.fmu.setupExperiment, startTime=start_time)
+        self._call(self.fmu.enterInitializationMode)
+
+    # ---- plumbing -------------------------------------------------------------------
+    def _call(self, fn: Callable[..., Any], *args: Any, **kw: Any) -> Any:
+        try:
+            return fn(*args, **kw)
+        except Exception as e:  # noqa: BLE001 - fmpy raises FMICallException / Exception
+            log = "\n  ".join(self.messages[-10:])
+            raise CosimError(f"{self.path.name}: {getattr(fn, '__name__', fn)} failed: {e}"
+                             + (f"\n  FMU log:\n  {log}" if log else "")) from None
+
+    def has(self, name: str) -> bool:
+        return name in self.vars
+
+    def var(self, name: str) -> Any:
+        try:
+            return self.vars[name]
+        except KeyError:
+            raise CosimError(f"{self.path.name} has no variable '{name}'") from None
+
+    def vrs(self, names: Sequence[str]) -> list[int]:
+        return [self.var(n).valueReference for n in names]
+
+    def set(self, values: Mapping[str, Any]) -> None:
+        """Set variables by name, grouped by type."""
+        groups: dict[str, tuple[list[int], list[Any]]] = {}
+        for name, val in values.items():
+            v = self.var(name)
+            g = groups.setdefault(str(v.type), ([], []))
+            g[0].append(v.valueReference)
+            g[1].append(val)
+        for t, (vr, vals) in groups.items():
+            if t == "Real":
+                self._call(self.fmu.setReal, vr, [float(x) for x in vals])
+            elif t in ("Integer", "Enumeration"):
+                self._call(self.fmu.setInteger, vr, [int(x) for x in vals])
+            elif t == "Boolean":
+                self._call(self.fmu.setBoolean, vr, [bool(x) for x in vals])
+            elif t == "String":
+                self._call(self.fmu.setString, vr, [str(x) for x in vals])
+            else:
+                raise CosimError(f"cannot set variable of type {t}")
+
+    def get(self, name: str) -> Any:
+        v = self.var(name)
+        t = str(v.type)
+        vr = [v.valueReference]
+        if t == "Real":
+            return self._call(self.fmu.getReal, vr)[0]
+        if t in ("Integer", "Enumeration"):
+            return self._call(self.fmu.getInteger, vr)[0]
+        if t == "Boolean":
+            return self._call(self.fmu.getBoolean, vr)[0]
+        s = self._call(self.fmu.getString, vr)[0]
+        return s.decode() if isinstance(s, bytes) else s
+
+    def get_reals(self, vrs: Sequence[int]) -> np.ndarray:
+        return np.asarray(self._call(self.fmu.getReal, list(vrs)), dtype=float)
+
+    def set_reals(self, vrs: Sequence[int], values: Iterable[float]) -> None:
+        self._call(self.fmu.setReal, list(vrs), [float(x) for x in values])
+
+    def array_names(self, base: str) -> list[str]:
+        """``base[1]``, ``base[2]``, ... as declared in the modelDescription."""
+        out = []
+        i = 1
+        while f"{base}[{i}]" in self.vars:
+            out.append(f"{base}[{i}]")
+            i += 1
+        return out
+
+    def initialize(self) -> None:
+        self._call(self.fmu.exitInitializationMode)
+        self._initialized = True
+
+    def step(self, h: float) -> None:
+        self._call(self.fmu.doStep, currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+
+    # ---- FMU state ---------------------------------------------------------------------
+    def get_state(self) -> tuple[Any, float]:
+        return self._call(self.fmu.getFMUstate), self.time
+
+    def set_state(self, state: tuple[Any, float]) -> None:
+        self._call(self.fmu.setFMUstate, state[0])
+        self.time = state[1]
+
+    def free_state(self, state: tuple[Any, float]) -> None:
+        self._call(self.fmu.freeFMUstate, state[0])
+
+    def serialize_state(self, state: tuple[Any, float]) -> bytes:
+        return bytes(self._call(self.fmu.serializeFMUstate, state[0]))
+
+    def deserialize_state(self, data: bytes, time: float) -> tuple[Any, float]:
+        return self._call(self.fmu.deSerializeFMUstate, data), time
+
+    def close(self) -> None:
+        fmu = getattr(self, "fmu", None)
+        if fmu is None:
+            return
+        import contextlib
+
+        with contextlib.suppress(Exception):  # best effort on shutdown
+            if self._initialized:
+                fmu.terminate()
+        with contextlib.suppress(Exception):
+            fmu.freeInstance()
+        self.fmu = None  # type: ignore[assignment]
+
+    def __enter__(self) -> FmuInstance:  # noqa: PYI034
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass
+class Record:
+    """Sampled outputs, one row per communication point (at the start of each step)."""
+
+    columns: dict[str, list[float]] = field(default_factory=dict)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v, dtype=float) for k, v in self.columns.items()}
+
+
+def harmonic_command(harmonics: Sequence[int], theta: np.ndarray, nb: int) -> CommandFn:
+    """u_i(psi) = sum_n c_n cos(n psi_i) + s_n sin(n psi_i), psi_i = psi + 2 pi (i-1)/Nb.
+
+    ``theta`` = [c_n1, s_n1, c_n2, s_n2, ...] in rad."""
+    th = np.asarray(theta, dtype=float).reshape(len(harmonics), 2)
+    ns = np.asarray(harmonics, dtype=float)
+    offs = 2.0 * np.pi * np.arange(nb) / nb
+
+    def fn(psi: float) -> np.ndarray:
+        ang = np.outer(psi + offs, ns)  # (nb, nh)
+        return np.cos(ang) @ th[:, 0] + np.sin(ang) @ th[:, 1]
+
+    return fn
+
+
+def cosine_command(amplitude: float, harmonic: int, phase: float, nb: int) -> CommandFn:
+    """u_i = A cos(n psi_i - phase) (Fig. 5's actuator input with A = 2 deg, n = 4, 240 deg)."""
+    offs = 2.0 * np.pi * np.arange(nb) / nb
+
+    def fn(psi: float) -> np.ndarray:
+        return amplitude * np.cos(harmonic * (psi + offs) - phase)
+
+    return fn
+
+
+class RotorMaster:
+    """Fixed-step master for the rotor and, optionally, the controller."""
+
+    def __init__(self, rotor: FmuInstance, controller: FmuInstance | None = None,
+                 steps_per_rev: int = 120) -> None:
+        self.rotor = rotor
+        self.controller = controller
+        self.steps_per_rev = steps_per_rev
+        self.nb = int(rotor.get(N.NB)) if rotor.has(N.NB) else len(rotor.array_names(N.ACTUATOR_INPUT))
+        self.flap_model = int(rotor.get(N.FLAP_MODEL)) if rotor.has(N.FLAP_MODEL) else 1
+        self.omega = float(rotor.get(N.OMEGA))
+        if self.omega <= 0:
+            raise CosimError(f"{N.OMEGA} must be > 0 to step the rotor, got {self.omega}")
+        self.h = 2.0 * math.pi / (self.omega * steps_per_rev)
+        target = N.rotor_control_input(self.flap_model)
+        self.cmd_names = [N.idx(target, i) for i in range(1, self.nb + 1)]
+        self.cmd_vrs = rotor.vrs(self.cmd_names)
+        self.command: CommandFn | None = None
+        # recorded rotor outputs (only those the FMU declares)
+        rec: list[tuple[str, str]] = [("psi", N.AZIMUTH)]
+        for lab, nm in zip(N.HUB_LOAD_LABELS, N.HUB_LOADS, strict=True):
+            rec.append((lab, nm))
+        rec.append(("Mz", N.idx(N.HUB_MOMENT, 3)))
+        for lab, nm in (("thrust", N.THRUST), ("power", N.POWER), ("CTsigma", N.CT_SIGMA),
+                        ("trim_residual", N.TRIM_RESIDUAL)):
+            rec.append((lab, nm))
+        for i in range(1, self.nb + 1):
+            rec += [(f"delta_f{i}", N.idx(N.FLAP_DEFLECTION, i)),
+                    (f"hinge_moment{i}", N.idx(N.FLAP_HINGE_MOMENT, i)),
+                    (f"actuator_power{i}", N.idx(N.ACTUATOR_POWER, i))]
+        self.n_gauges = len(rotor.array_names(N.LOADS_FLAP_MOMENT))
+        for g in range(1, self.n_gauges + 1):
+            rec += [(f"flap_moment{g}", N.idx(N.LOADS_FLAP_MOMENT, g)),
+                    (f"chord_moment{g}", N.idx(N.LOADS_CHORD_MOMENT, g)),
+                    (f"torsion_moment{g}", N.idx(N.LOADS_TORSION_MOMENT, g))]
+        rec = [(lab, nm) for lab, nm in rec if rotor.has(nm)]
+        self.rec_labels = [lab for lab, _ in rec]
+        self.rec_vrs = rotor.vrs([nm for _, nm in rec])
+        if self.controller is not None:
+            c = self.controller
+            pairs = [(a, b) for a, b in N.ROTOR_TO_CONTROLLER if c.has(b)]
+            self.r2c_src = rotor.vrs([a for a, _ in pairs])
+            self.r2c_dst = c.vrs([b for _, b in pairs])
+            outs = [N.idx(N.CTRL_OUTPUT, i) for i in range(1, self.nb + 1)]
+            self.c2r_src = c.vrs(outs)
+            self.obj_vr = c.vrs([N.CTRL_OBJECTIVE]) if c.has(N.CTRL_OBJECTIVE) else []
+
+    def azimuth(self) -> float:
+        return float(self.rotor.get(N.AZIMUTH))
+
+    def run(self, revs: float, record: bool = False) -> dict[str, np.ndarray] | None:
+        """Advance ``revs`` revolutions; with ``record`` return the sampled outputs
+        (including ``t``, ``cmd1``.. and the controller's ``J`` if coupled)."""
+        n = round(revs * self.steps_per_rev)
+        cols: dict[str, list[float]] = {k: [] for k in ["t", *self.rec_labels]}
+        cmd_cols = [f"cmd{i}" for i in range(1, self.nb + 1)]
+        if record:
+            for k in cmd_cols:
+                cols[k] = []
+            if self.controller is not None and self.obj_vr:
+                cols["J"] = []
+        r, c = self.rotor, self.controller
+        psi_idx = self.rec_labels.index("psi") if "psi" in self.rec_labels else None
+        for _ in range(n):
+            y = r.get_reals(self.rec_vrs)
+            psi = float(y[psi_idx]) if psi_idx is not None else self.omega * r.time
+            if c is not None:
+                c.set_reals(self.r2c_dst, r.get_reals(self.r2c_src))
+                u = c.get_reals(self.c2r_src)
+            elif self.command is not None:
+                u = self.command(psi)
+            else:
+                u = np.zeros(self.nb)
+            r.set_reals(self.cmd_vrs, u)
+            if record:
+                cols["t"].append(r.time)
+                for lab, val in zip(self.rec_labels, y, strict=True):
+                    cols[lab].append(float(val))
+                for k, val in zip(cmd_cols, u, strict=True):
+                    cols[k].append(float(val))
+                if "J" in cols and c is not None:
+                    cols["J"].append(float(c.get_reals(self.obj_vr)[0]))
+            r.step(self.h)
+            if c is not None:
+                c.step(self.h)
+        if not record:
+            return None
+        return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+
+    # ---- state rollback for both FMUs ---------------------------------------------------
+    def save(self) -> list[tuple[Any, float]]:
+        s = [self.rotor.get_state()]
+        if self.controller is not None:
+            s.append(self.controller.get_state())
+        return s
+
+    def restore(self, s: list[tuple[Any, float]]) -> None:
+        self.rotor.set_state(s[0])
+        if self.controller is not None:
+            self.controller.set_state(s[1])
+
+    def free(self, s: list[tuple[Any, float]]) -> None:
+        self.rotor.free_state(s[0])
+        if self.controller is not None:
+            self.controller.free_state(s[1])
+
+
+def hub_z(rec: Mapping[str, np.ndarray], nb: int, steps_per_rev: int) -> np.ndarray:
+    """z (eq. 39) over the last whole revolution of a record."""
+    k = steps_per_rev
+    psi = np.asarray(rec["psi"][-k:])
+    loads = np.column_stack([np.asarray(rec[lab][-k:]) for lab in N.HUB_LOAD_LABELS])
+    return H.hub_vector(_uniform_psi(psi), loads, nb)
+
+
+def _uniform_psi(psi: np.ndarray) -> np.ndarray:
+    """The recorded azimuth, unwrapped (harmonics only need cos/sin of it)."""
+    return np.unwrap(np.asarray(psi, dtype=float))
+
+
+@dataclass
+class Identification:
+    T: np.ndarray  # (2*5, 2*n_harmonics)
+    z0: np.ndarray
+    theta0: np.ndarray
+    perturbation: float
+
+
+def measure_z(master: RotorMaster, command: CommandFn, settle_revs: int) -> np.ndarray:
+    master.command = command
+    if settle_revs > 1:
+        master.run(settle_revs - 1)
+    rec = master.run(1, record=True)
+    assert rec is not None
+    return hub_z(rec, master.nb, master.steps_per_rev)
+
+
+def identify_T(master: RotorMaster, harmonics: Sequence[int], theta0: np.ndarray,
+               perturbation: float, settle_revs: int) -> Identification:
+    """Finite-difference T by FMU-state rollback (one perturbation per control)."""
+    s0 = master.save()
+    try:
+        z0 = measure_z(master, harmonic_command(harmonics, theta0, master.nb), settle_revs)
+        cols = []
+        for j in range(theta0.size):
+            master.restore(s0)
+            th = theta0.copy()
+            th[j] += perturbation
+            zj = measure_z(master, harmonic_command(harmonics, th, master.nb), settle_revs)
+            cols.append((zj - z0) / perturbation)
+        master.restore(s0)
+    finally:
+        master.free(s0)
+    return Identification(T=np.column_stack(cols), z0=z0, theta0=theta0.copy(), perturbation=perturbation)
+
+
+def optimal_update(T: np.ndarray, z: np.ndarray, weights: Sequence[float]) -> np.ndarray:
+    """d theta minimising J = (z + T dtheta)^T W (z + T dtheta) (eqs. 39-42, W_theta = 0):
+    dtheta = -(T^T W T)^+ T^T W z, solved as weighted least squares."""
+    w = np.sqrt(np.repeat(np.asarray(weights, dtype=float), 2))
+    sol, *_ = np.linalg.lstsq(w[:, None] * T, -(w * z), rcond=None)
+    return sol
+
+
+def clip_amplitudes(theta: np.ndarray, max_amp: float) -> np.ndarray:
+    th = theta.reshape(-1, 2).copy()
+    amp = np.hypot(th[:, 0], th[:, 1])
+    scale = np.where(amp > max_amp, max_amp / np.maximum(amp, 1e-300), 1.0)
+    return (th * scale[:, None]).ravel()

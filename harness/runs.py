@@ -1,0 +1,464 @@
+"""One function per scenario kind: a validated :class:`Scenario` in, a :class:`RunResult` out.
+
+``run_trim_loads`` (Fig. 3), ``run_fig5_actuator`` (Fig. 5), ``run_modes`` (modal table, fan
+plot), ``run_closed_loop`` (one point of Figs. 6-9).  Sweeps (:mod:`harness.sweep`) call the
+same functions per point.  Nothing here writes files: :func:`harness.cli` /
+:func:`write_result` do.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harness import cosim as C
+from harness import harmonics as H
+from harness import names as N
+from harness.scenario import (
+    Scenario,
+    ScenarioError,
+    check_against_model,
+    parameter_table,
+    rotor_inputs,
+    scenario_source,
+    with_overrides,
+)
+
+
+@dataclass
+class RunResult:
+    kind: str
+    summary: dict[str, Any]
+    #: CSV file name -> columns
+    tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+
+
+# ---- FMU factories (tests replace these with fakes) -------------------------------------
+
+
+def open_rotor(scn: Scenario, overrides: dict[str, Any] | None = None,
+               instance_name: str = "rotor") -> C.FmuInstance:
+    """Instantiate RotorFlap.fmu, set the scenario's parameters (checked against the
+    modelDescription) and initial inputs, and exit initialization."""
+    inst = C.FmuInstance(C.find_fmu(N.ROTOR_FMU), instance_name)
+    try:
+        params = check_against_model(scn, parameter_table(inst.md), scenario_source(scn))
+        params.update(overrides or {})
+        inst.set(params)
+        inst.set({k: v for k, v in rotor_inputs(scn).items() if inst.has(k)})
+        inst.initialize()
+    except BaseException:
+        inst.close()
+        raise
+    return inst
+
+
+def controller_parameters(scn: Scenario, omega: float | None = None,
+                          T: np.ndarray | None = None) -> dict[str, Any]:
+    """MulticyclicController.fmu parameters from the scenario's [controller] section."""
+    c = scn.controller
+    vals: dict[str, Any] = {N.CTRL_MODE: 2 if T is not None else c.mode}
+    for i, w in enumerate(c.weights, start=1):
+        vals[N.idx(N.CTRL_WEIGHT, i)] = w
+    for i, n in enumerate(c.harmonics, start=1):
+        vals[N.idx(N.CTRL_HARMONICS, i)] = n
+    vals[N.CTRL_SETTLE_REVS] = c.settle_revs
+    vals[N.CTRL_PERTURBATION] = math.radians(c.perturbation_deg)
+    vals[N.CTRL_MAX_AMPLITUDE] = math.radians(c.max_amplitude_deg)
+    if omega is not None:
+        vals[N.CTRL_OMEGA] = omega
+    if T is not None:
+        for k, v in enumerate(np.asarray(T, dtype=float).ravel(), start=1):  # row-major
+            vals[N.idx(N.CTRL_T, k)] = float(v)
+    vals.update(c.parameters)
+    return vals
+
+
+def open_controller(scn: Scenario, nb: int, start_time: float, omega: float | None = None,
+                    T: np.ndarray | None = None) -> C.FmuInstance:
+    """Instantiate MulticyclicController.fmu at ``start_time``; with ``T`` in mode 2."""
+    inst = C.FmuInstance(C.find_fmu(N.CONTROLLER_FMU), "controller", start_time=start_time)
+    try:
+        vals = controller_parameters(scn, omega, T)
+        explicit = set(scn.controller.parameters) | {N.CTRL_MODE}
+        inst.set({k: v for k, v in vals.items() if inst.has(k) or k in explicit})
+        inst.initialize()
+        if inst.has(N.CTRL_NB) and int(inst.get(N.CTRL_NB)) != nb:
+            raise C.CosimError(f"MulticyclicController.fmu is built for {inst.get(N.CTRL_NB)} blades, "
+                               f"RotorFlap.fmu for {nb}")
+    except BaseException:
+        inst.close()
+        raise
+    return inst
+
+
+def _rotor(scn: Scenario, overrides: dict[str, Any] | None = None) -> C.FmuInstance:
+    return ROTOR_FACTORY(scn, overrides)
+
+
+def _controller(scn: Scenario, nb: int, t0: float, omega: float | None = None,
+                T: np.ndarray | None = None) -> C.FmuInstance:
+    return CONTROLLER_FACTORY(scn, nb, t0, omega, T)
+
+
+ROTOR_FACTORY: Callable[..., Any] = open_rotor
+CONTROLLER_FACTORY: Callable[..., Any] = open_controller
+
+
+# ---- helpers ------------------------------------------------------------------------------
+
+
+def _open_loop_command(scn: Scenario, nb: int) -> C.CommandFn | None:
+    a = scn.actuator.input
+    if a.amplitude_deg == 0.0:
+        return None
+    return C.cosine_command(math.radians(a.amplitude_deg), a.harmonic, math.radians(a.phase_deg), nb)
+
+
+def _trim(master: C.RotorMaster, scn: Scenario) -> dict[str, Any]:
+    master.run(scn.simulation.trim_revs)
+    r = master.rotor
+    out: dict[str, Any] = {"trim_revs": scn.simulation.trim_revs}
+    if r.has(N.TRIM_CONVERGED):
+        out["trim_converged"] = bool(r.get(N.TRIM_CONVERGED))
+    if r.has(N.TRIM_RESIDUAL):
+        out["trim_residual"] = float(r.get(N.TRIM_RESIDUAL))
+    for lab, used, inp in (("collective_deg", N.TRIM_COLLECTIVE_USED, N.COLLECTIVE),
+                           ("lateral_cyclic_deg", N.TRIM_LATERAL_USED, N.LATERAL_CYCLIC),
+                           ("longitudinal_cyclic_deg", N.TRIM_LONGITUDINAL_USED, N.LONGITUDINAL_CYCLIC),
+                           ("flapping_1c_deg", N.TRIM_FLAPPING_1C, None),
+                           ("flapping_1s_deg", N.TRIM_FLAPPING_1S, None)):
+        nm = used if r.has(used) else inp
+        if nm is not None and r.has(nm):
+            out[lab] = math.degrees(float(r.get(nm)))
+    return out
+
+
+def hub_harmonics(rec: dict[str, np.ndarray], nb: int, spr: int, weights: list[float]) -> dict[str, Any]:
+    """Nb/rev amplitudes of the five hub loads over the last revolution, and J (eq. 39)."""
+    z = C.hub_z(rec, nb, spr)
+    amps = np.hypot(z[0::2], z[1::2])
+    out: dict[str, Any] = {f"{lab}_{nb}P": float(a) for lab, a in zip(N.HUB_LOAD_LABELS, amps, strict=True)}
+    out["J"] = H.objective(z, weights)
+    out["z"] = z.tolist()
+    return out
+
+
+def _time_table(rec: dict[str, np.ndarray], nb: int) -> dict[str, np.ndarray]:
+    cols: dict[str, np.ndarray] = {"t_s": rec["t"]}
+    if "psi" in rec:
+        cols["psi_deg"] = np.degrees(np.unwrap(rec["psi"]))
+    for lab in (*N.HUB_LOAD_LABELS, "Mz"):
+        if lab in rec:
+            cols[f"{lab}_{'N' if lab.startswith('F') else 'Nm'}"] = rec[lab]
+    for lab, unit in (("thrust", "N"), ("power", "W"), ("CTsigma", "")):
+        if lab in rec:
+            cols[f"{lab}_{unit}" if unit else lab] = rec[lab]
+    for i in range(1, nb + 1):
+        if f"cmd{i}" in rec:
+            cols[f"command{i}_deg"] = np.degrees(rec[f"cmd{i}"])
+        if f"delta_f{i}" in rec:
+            cols[f"delta_f{i}_deg"] = np.degrees(rec[f"delta_f{i}"])
+        if f"hinge_moment{i}" in rec:
+            cols[f"hinge_moment{i}_Nm"] = rec[f"hinge_moment{i}"]
+        if f"actuator_power{i}" in rec:
+            cols[f"actuator_power{i}_W"] = rec[f"actuator_power{i}"]
+    if "J" in rec:
+        cols["J_controller"] = rec["J"]
+    return cols
+
+
+def _close(*insts: Any) -> None:
+    for i in insts:
+        if i is not None:
+            i.close()
+
+
+# ---- kinds ------------------------------------------------------------------------------
+
+
+def run_trim_loads(scn: Scenario) -> RunResult:
+    """Trim, record ``record_revs``; spanwise half-peak-to-peak structural moments (Fig. 3)
+    and Nb/rev hub loads."""
+    rotor = _rotor(scn)
+    try:
+        m = C.RotorMaster(rotor, steps_per_rev=scn.simulation.steps_per_rev)
+        m.command = _open_loop_command(scn, m.nb)
+        summary: dict[str, Any] = {"kind": "trim_loads", "Nb": m.nb}
+        summary.update(_trim(m, scn))
+        rec = m.run(scn.simulation.record_revs, record=True)
+        assert rec is not None
+        summary.update(hub_harmonics(rec, m.nb, m.steps_per_rev, scn.controller.weights))
+        for lab in ("thrust", "power", "CTsigma"):
+            if lab in rec:
+                summary[f"{lab}_mean"] = float(np.mean(rec[lab]))
+        tables = {"time_history.csv": _time_table(rec, m.nb)}
+        g_names = rotor.array_names(N.GAUGE_RADIUS)
+        n_g = int(rotor.get(N.LOADS_N_GAUGES)) if rotor.has(N.LOADS_N_GAUGES) else len(g_names)
+        n_g = min(n_g, m.n_gauges, len(g_names))
+        if n_g:
+            r_g = np.array([float(rotor.get(n)) for n in g_names[:n_g]])  # r/R
+            span = {"r_R": r_g}
+            for kind in ("flap", "chord", "torsion"):
+                arr = np.column_stack([rec[f"{kind}_moment{g}"] for g in range(1, n_g + 1)])
+                span[f"{kind}_moment_hpp_Nm"] = np.asarray(H.half_peak_to_peak(arr, axis=0))
+            tables["spanwise_moments.csv"] = span
+            summary["spanwise"] = {k: v.tolist() for k, v in span.items()}
+        return RunResult("trim_loads", summary, tables)
+    finally:
+        _close(rotor)
+
+
+def _fmu_default(scn: Scenario, name: str) -> float:
+    """Start value of an FMU variable (from the modelDescription)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(C.find_fmu(N.ROTOR_FMU)))
+    for v in md.modelVariables:
+        if v.name == name:
+            return float(v.start)
+    raise ScenarioError(f"{scenario_source(scn)}: RotorFlap.fmu has no variable '{name}'")
+
+
+DEFAULT_LOOKUP: Callable[[Scenario, str], float] = _fmu_default
+
+
+def run_fig5_actuator(scn: Scenario) -> RunResult:
+    """Coupled flap model, open-loop actuator input; delta_f(psi) of blade 1 for each
+    actuator stiffness ``factor * stiffness`` (Fig. 5)."""
+    base_k = scn.actuator.stiffness
+    if base_k is None:
+        base_k = DEFAULT_LOOKUP(scn, N.ACTUATOR_STIFFNESS)
+    a = scn.actuator.input
+    table: dict[str, np.ndarray] = {}
+    per: list[dict[str, Any]] = []
+    for factor in scn.actuator.stiffness_factors:
+        k = factor * base_k
+        point = with_overrides(scn, {"flap.model": 1, "actuator.stiffness": k})
+        rotor = _rotor(point)
+        try:
+            m = C.RotorMaster(rotor, steps_per_rev=scn.simulation.steps_per_rev)
+            m.command = _open_loop_command(point, m.nb)
+            info = _trim(m, point)
+            rec = m.run(1, record=True)
+            assert rec is not None
+        finally:
+            _close(rotor)
+        psi = np.unwrap(rec["psi"])
+        if "psi_deg" not in table:
+            table["psi_deg"] = np.degrees(psi - psi[0]) + math.degrees(psi[0])
+            table["delta_a_deg"] = np.degrees(rec["cmd1"])
+        df = rec["delta_f1"]
+        table[f"delta_f_deg_k{factor:g}"] = np.degrees(df)
+        c, s = H.harmonic(psi, df, a.harmonic)
+        amp = math.hypot(c, s)
+        per.append({
+            "stiffness_factor": factor, "stiffness_Nm_per_rad": k,
+            "delta_f_hpp_deg": math.degrees(float(H.half_peak_to_peak(df))),
+            f"delta_f_{a.harmonic}P_amplitude_deg": math.degrees(amp),
+            f"delta_f_{a.harmonic}P_phase_deg": math.degrees(math.atan2(s, c)) % 360.0,
+            "amplitude_ratio": amp / math.radians(a.amplitude_deg) if a.amplitude_deg else float("nan"),
+            **info,
+        })
+    summary = {"kind": "fig5_actuator", "input": a.model_dump(), "base_stiffness_Nm_per_rad": base_k,
+               "cases": per}
+    return RunResult("fig5_actuator", summary, {"flap_deflection.csv": table})
+
+
+def run_modes(scn: Scenario) -> RunResult:
+    """Rotating natural frequencies at the nominal speed (table) and versus rotor speed (fan)."""
+    nominal = scn.rotor.get(N.OMEGA)
+    if nominal is None:
+        nominal = DEFAULT_LOOKUP(scn, N.OMEGA)
+    nominal = float(nominal)
+    fan_rows: list[list[float]] = []
+    modes_table: dict[str, np.ndarray] = {}
+    notes: list[str] = []
+    nk = 0
+    for frac in sorted({*scn.modes.omega_fractions, 1.0}):
+        try:
+            rotor = _rotor(scn, {N.OMEGA: frac * nominal})
+        except (C.CosimError, ScenarioError) as e:
+            notes.append(f"omega fraction {frac}: {e}")
+            continue
+        try:
+            freqs = np.array([float(rotor.get(n)) for n in rotor.array_names(N.NATURAL_FREQUENCY)])
+            types = np.array([int(rotor.get(n)) for n in rotor.array_names(N.MODE_TYPE)])
+        finally:
+            _close(rotor)
+        used = freqs > 0
+        if frac == 1.0:
+            k = np.flatnonzero(used) + 1
+            modes_table = {"mode": k.astype(float), "type": types[used].astype(float),
+                           "frequency_rad_s": freqs[used], "frequency_per_rev": freqs[used] / nominal,
+                           "frequency_Hz": freqs[used] / (2 * math.pi)}
+        nk = max(nk, int(used.sum()))
+        fan_rows.append([frac, frac * nominal, *freqs.tolist()])
+    if not modes_table:
+        raise C.CosimError("modes: the FMU did not initialize at the nominal rotor speed:\n" + "\n".join(notes))
+    width = max(len(r) for r in fan_rows)
+    fan = np.full((len(fan_rows), width), np.nan)
+    for i, r in enumerate(fan_rows):
+        fan[i, : len(r)] = r
+    fan_table = {"omega_fraction": fan[:, 0], "omega_rad_s": fan[:, 1]}
+    for k in range(nk):
+        fan_table[f"mode{k + 1}_rad_s"] = fan[:, 2 + k]
+    summary = {
+        "kind": "modes", "omega_rad_s": nominal,
+        "modes": [
+            {"mode": int(m), "type": N.MODE_TYPE_NAMES.get(int(t), str(int(t))), "frequency_rad_s": float(f),
+             "frequency_per_rev": float(p)}
+            for m, t, f, p in zip(modes_table["mode"], modes_table["type"], modes_table["frequency_rad_s"],
+                                  modes_table["frequency_per_rev"], strict=True)
+        ],
+        "notes": notes,
+    }
+    return RunResult("modes", summary, {"modes.csv": modes_table, "fan.csv": fan_table})
+
+
+def format_modes(summary: dict[str, Any]) -> str:
+    lines = [f"Rotating natural frequencies at Omega = {summary['omega_rad_s']:.4g} rad/s",
+             f"{'mode':>4}  {'type':<8} {'rad/s':>10} {'/rev':>7}"]
+    for m in summary["modes"]:
+        lines.append(f"{m['mode']:>4}  {m['type']:<8} {m['frequency_rad_s']:>10.3f} {m['frequency_per_rev']:>7.3f}")
+    return "\n".join(lines)
+
+
+def _control_metrics(rec: dict[str, np.ndarray], prefix: str) -> dict[str, float]:
+    out = {
+        f"{prefix}control_hpp_deg": math.degrees(float(H.half_peak_to_peak(rec["cmd1"]))),
+    }
+    if "delta_f1" in rec:
+        out[f"{prefix}flap_hpp_deg"] = math.degrees(float(H.half_peak_to_peak(rec["delta_f1"])))
+    if "actuator_power1" in rec:
+        p = rec["actuator_power1"]
+        out[f"{prefix}actuation_power_peak_W"] = float(np.max(np.abs(p)))
+        out[f"{prefix}actuation_power_mean_W"] = float(np.mean(np.abs(p)))
+    return out
+
+
+def run_closed_loop(scn: Scenario) -> RunResult:
+    """Trim, measure the uncontrolled Nb/rev hub loads, close the multicyclic loop, measure
+    again.  One point of Figs. 6-9."""
+    c = scn.controller
+    spr = scn.simulation.steps_per_rev
+    rotor = _rotor(scn)
+    controller = None
+    try:
+        m = C.RotorMaster(rotor, steps_per_rev=spr)
+        m.command = None
+        summary: dict[str, Any] = {"kind": "closed_loop", "Nb": m.nb, "flap_model": m.flap_model,
+                                   "controller_source": c.source}
+        summary.update(_trim(m, scn))
+        s0 = m.save()
+        try:
+            # uncontrolled
+            m.run(max(c.settle_revs - 1, 0))
+            base = m.run(scn.simulation.record_revs, record=True)
+            assert base is not None
+            hb = hub_harmonics(base, m.nb, spr, c.weights)
+            summary["uncontrolled"] = hb
+            m.restore(s0)
+            harmonics = list(c.harmonics)
+            ident = None
+            if c.source == "harness" or c.mode == 2:
+                ident = C.identify_T(m, harmonics, np.zeros(2 * len(harmonics)),
+                                     math.radians(c.perturbation_deg), c.settle_revs)
+                summary["T"] = ident.T.tolist()
+            if c.source == "harness":
+                assert ident is not None
+                theta = np.zeros(2 * len(harmonics))
+                z = ident.z0
+                max_amp = math.radians(c.max_amplitude_deg)
+                j = H.objective(z, c.weights)
+                history = [j]
+                for _ in range(c.iterations):
+                    # Newton step on eq. 39 with the identified T; halve it (up to 3 times)
+                    # when the rotor's nonlinearity makes J grow, keep the old theta if all fail
+                    step = C.optimal_update(ident.T, z, c.weights)
+                    for _attempt in range(4):
+                        cand = C.clip_amplitudes(theta + step, max_amp)
+                        m.restore(s0)
+                        zc = C.measure_z(m, C.harmonic_command(harmonics, cand, m.nb), c.settle_revs)
+                        jc = H.objective(zc, c.weights)
+                        if jc <= j:
+                            theta, z, j = cand, zc, jc
+                            break
+                        step = 0.5 * step
+                    history.append(j)
+                m.restore(s0)
+                m.command = C.harmonic_command(harmonics, theta, m.nb)
+                m.run(max(c.settle_revs - 1, 0))
+                ctrl = m.run(scn.simulation.record_revs, record=True)
+                summary["J_iterations"] = history
+            else:
+                # the controller FMU in the loop, from the trimmed state; mode 2 gets the
+                # T identified above by rollback, mode 1 identifies T online itself
+                m.restore(s0)
+                controller = _controller(scn, m.nb, rotor.time, m.omega,
+                                         ident.T if ident is not None else None)
+                mc = C.RotorMaster(rotor, controller, steps_per_rev=spr)
+                mc.run(max(c.loop_revs - scn.simulation.record_revs, 0))
+                ctrl = mc.run(scn.simulation.record_revs, record=True)
+                if controller.has(N.idx(N.CTRL_THETA, 1)):
+                    theta = np.array([float(controller.get(n)) for n in controller.array_names(N.CTRL_THETA)])
+                else:
+                    theta = np.full(2 * len(harmonics), np.nan)
+                if controller.has(N.CTRL_PHASE):
+                    summary["controller_phase"] = int(controller.get(N.CTRL_PHASE))
+            th = theta.reshape(-1, 2)
+            summary["theta"] = {
+                f"{n}P": {"cos_deg": math.degrees(a), "sin_deg": math.degrees(b),
+                          "amplitude_deg": math.degrees(math.hypot(a, b))}
+                for n, (a, b) in zip(harmonics, th, strict=True)
+            }
+        finally:
+            m.free(s0)
+        assert ctrl is not None
+        hc = hub_harmonics(ctrl, m.nb, spr, c.weights)
+        summary["controlled"] = hc
+        summary["J_uncontrolled"] = hb["J"]
+        summary["J_controlled"] = hc["J"]
+        summary["J_ratio"] = hc["J"] / hb["J"] if hb["J"] > 0 else float("nan")
+        summary.update(_control_metrics(ctrl, ""))
+        tables = {"uncontrolled.csv": _time_table(base, m.nb), "controlled.csv": _time_table(ctrl, m.nb)}
+        return RunResult("closed_loop", summary, tables)
+    finally:
+        _close(controller, rotor)
+
+
+RUNNERS: dict[str, Callable[[Scenario], RunResult]] = {
+    "trim_loads": run_trim_loads,
+    "fig5_actuator": run_fig5_actuator,
+    "modes": run_modes,
+    "closed_loop": run_closed_loop,
+}
+
+
+def run_scenario(scn: Scenario) -> RunResult:
+    if scn.kind == "sweep":
+        raise ValueError("sweeps run through harness.sweep.run_sweep")
+    return RUNNERS[scn.kind](scn)
+
+
+def write_result(res: RunResult, scn: Scenario, out: Path, plots: bool = True) -> list[Path]:
+    """Write a results folder (atomic files): scenario.toml, summary.json, CSV, PNG."""
+    from harness import results as R
+    from harness.scenario import to_toml
+
+    folder = R.ResultsFolder(out)
+    written = [folder.write_scenario(to_toml(scn))]
+    if scn.output.csv:
+        for name, cols in res.tables.items():
+            written.append(folder.write_csv(name, cols))
+    if plots and scn.output.plots:
+        from harness import plots as P
+
+        written += P.plot_result(res, folder)
+    written.append(folder.write_summary({"scenario": scn.name, **res.summary}))
+    return written

@@ -1,0 +1,67 @@
+"""Shared pytest fixtures.
+
+``glue_fmu``: the test-only GlueTest.fmu (tests/c/glue_test_model + fmu_src/common), built
+once per session with CMake in a temporary directory (``-DROTORFLAP_BUILD_TEST_FMUS=ON``,
+shipped models off), so ``pip install .`` followed by ``pytest`` works from a clean clone.
+Set ``ROTORFLAP_TEST_FMU_DIR`` to a build's ``fmus/`` directory to reuse an existing build.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+TESTS_DIR = Path(__file__).resolve().parent
+REPO_ROOT = TESTS_DIR.parent
+if str(TESTS_DIR) not in sys.path:
+    sys.path.insert(0, str(TESTS_DIR))
+
+
+def cmake_executable() -> str | None:
+    """`cmake` on PATH, else the one of the `cmake` Python package."""
+    found = shutil.which("cmake")
+    if found:
+        return found
+    try:
+        import cmake  # type: ignore[import-not-found]
+    except ImportError:
+        return None
+    cand = Path(cmake.CMAKE_BIN_DIR) / "cmake"
+    return str(cand) if cand.exists() else None
+
+
+def build_test_fmus(build_dir: Path, *extra: str) -> Path:
+    """Configure and build only the test FMUs into build_dir; returns build_dir/fmus."""
+    exe = cmake_executable()
+    if exe is None:
+        pytest.fail("cmake is needed to build GlueTest.fmu (pip install '.[test]' installs it)")
+    cfg = [exe, "-S", str(REPO_ROOT), "-B", str(build_dir), "-DROTORFLAP_BUILD_TEST_FMUS=ON",
+           "-DROTORFLAP_BUILD_MODEL_FMUS=OFF", f"-DPython_EXECUTABLE={sys.executable}", *extra]
+    for cmd in (cfg, [exe, "--build", str(build_dir), "-j2"]):
+        proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
+        if proc.returncode != 0:
+            pytest.fail(f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return build_dir / "fmus"
+
+
+@pytest.fixture(scope="session")
+def glue_build(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Build directory holding fmus/GlueTest.fmu (and fmu_stage/GlueTest/)."""
+    env = os.environ.get("ROTORFLAP_TEST_FMU_DIR")
+    if env:
+        return Path(env).resolve().parent
+    build = tmp_path_factory.mktemp("glue_build")
+    build_test_fmus(build)
+    return build
+
+
+@pytest.fixture(scope="session")
+def glue_fmu(glue_build: Path) -> Path:
+    fmu = glue_build / "fmus" / "GlueTest.fmu"
+    assert fmu.is_file(), f"{fmu} was not built"
+    return fmu

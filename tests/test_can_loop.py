@@ -1,0 +1,180 @@
+"""The closed HIL loop against the all-software solution, in one process (virtual bus) and
+across two processes (udp_multicast), plus BLF recording and the fault scenarios."""
+
+from __future__ import annotations
+
+import random
+import uuid
+from pathlib import Path
+
+import can
+import pytest
+
+from harness.can.bridge import run
+from harness.can.config import load_config
+
+REPO = Path(__file__).resolve().parents[1]
+TOL_DEG = 0.1  # docs/HIL.md: ZOH at 500 Hz (0.05 deg) + quantisation (0.001 deg) + margin
+
+
+def _blf_count(path: Path) -> tuple[int, int]:
+    tx = rx = 0
+    with can.BLFReader(str(path)) as r:
+        for m in r:
+            if m.is_rx:
+                rx += 1
+            else:
+                tx += 1
+    return tx, rx
+
+
+def _check_reproduction(rep: dict, out: Path) -> None:
+    """Software reference: scipy DOP853 solution (rtol 1e-10) of the same flap/actuator ODE with
+    the continuous Fig. 5 input (harness.can.sim.software_reference)."""
+    assert rep["status"] == "completed", rep["status"]
+    fvs = rep["flap_vs_software"]
+    assert fvs["samples"] >= 0.98 * fvs["expected_samples"]
+    assert fvs["max_abs_error_deg"] < TOL_DEG, fvs
+    assert fvs["peak_deflection_deg"] > 2.0  # the comparison is not of two zeros
+    assert rep["detected"]["bench"]["crc"] == 0 and rep["detected"]["bench"]["watchdog_trips"] == 0
+    tx, rx = _blf_count(out / "traffic.blf")
+    assert tx == rep["frames"]["tx"] and rx == rep["frames"]["rx"]
+    assert rep["frames"]["tx_by_id"]["0x101"] == rep["ticks"]  # every command frame recorded
+
+
+@pytest.mark.hil
+def test_loop_virtual_in_process(tmp_path: Path) -> None:
+    cfg = load_config(
+        REPO / "scenarios" / "hil_ideal.toml",
+        {
+            "bus.interface": "virtual",
+            "bus.channel": f"hil-{uuid.uuid4().hex}",
+            "loop.revolutions": 3,
+        },
+    )
+    rep = run(cfg, tmp_path)
+    _check_reproduction(rep, tmp_path)
+    assert rep["flap_vs_software"]["revolutions"] > 2.9
+
+
+@pytest.mark.hil
+def test_loop_udp_multicast_two_processes_20_revolutions(tmp_path: Path) -> None:
+    """Done criterion: ideal bench in its own process, 20 revolutions at the Fig. 5 input."""
+    cfg = load_config(
+        REPO / "scenarios" / "hil_ideal.toml", {"bus.port": random.randint(40000, 49000)}
+    )
+    rep = run(cfg, tmp_path)
+    _check_reproduction(rep, tmp_path)
+    assert rep["flap_vs_software"]["revolutions"] > 19.9
+    assert rep["bench"]["node"] == "bench"  # the bench process wrote its report
+
+
+@pytest.mark.hil
+def test_fmu_simulation_side(tmp_path: Path) -> None:
+    """RotorFlap.fmu in HIL mode (flap.model = 3) drives the virtual bench."""
+    from harness.can.sim import FmuSimulation, default_fmu_path
+
+    if not default_fmu_path().is_file():
+        pytest.skip(f"RotorFlap.fmu not built ({default_fmu_path()})")
+    cfg = load_config(
+        REPO / "scenarios" / "hil_ideal.toml",
+        {
+            "bus.interface": "virtual",
+            "bus.channel": f"hil-{uuid.uuid4().hex}",
+            "loop.revolutions": 1,
+            "sim.kind": "fmu",
+        },
+    )
+    sim = FmuSimulation(cfg.sim, cfg.period)
+    inertia = sim.flap_inertia()
+    assert 1e-5 < inertia < 1e-1
+    cfg.bench.flap_inertia = inertia
+    rep = run(cfg, tmp_path, sim=sim)
+    assert rep["status"] == "completed"
+    assert rep["frames"]["rx_by_id"].get("0x181", 0) > 0.9 * rep["ticks"]
+
+
+@pytest.mark.slow
+@pytest.mark.hil
+def test_fmu_hil_reproduces_fmu_coupled_model(tmp_path: Path) -> None:
+    """The FMU in HIL mode (flap.model = 3) + ideal bench with the FMU's actuator parameters vs
+    the same FMU's all-software coupled model (flap.model = 1), Fig. 5 input, mu = 0.2."""
+    import numpy as np
+
+    from harness.can.sim import FmuSimulation, default_fmu_path, fmu_coupled_reference
+
+    if not default_fmu_path().is_file():
+        pytest.skip(f"RotorFlap.fmu not built ({default_fmu_path()})")
+    cfg = load_config(
+        REPO / "scenarios" / "hil_ideal.toml",
+        {
+            "bus.interface": "virtual",
+            "bus.channel": f"hil-{uuid.uuid4().hex}",
+            "loop.revolutions": 5,
+            "sim.kind": "fmu",
+        },
+    )
+    sim = FmuSimulation(cfg.sim, cfg.period)
+    vr = sim.vr
+    cfg.bench.flap_inertia = sim.flap_inertia()
+    cfg.bench.stiffness = float(sim.fmu.getReal([vr["actuator.stiffness"]])[0])
+    cfg.bench.damping = float(sim.fmu.getReal([vr["actuator.damping"]])[0])
+    rep = run(cfg, tmp_path, sim=sim)
+    assert rep["status"] == "completed"
+    n = rep["ticks"]
+    ref = fmu_coupled_reference(cfg.sim, cfg.period, n)
+    data = np.genfromtxt(tmp_path / "feedback_aligned.csv", delimiter=",", skip_header=1)
+    k = np.rint(data[:, 0] / cfg.period).astype(int)
+    err = np.degrees(np.abs(data[:, 1:6] - ref[k - 1]))
+    assert len(k) > 0.95 * (n - 1)
+    assert np.nanmax(err) < 0.2, np.nanmax(err)
+
+
+SCENARIOS = sorted(
+    p.name
+    for p in (REPO / "scenarios").glob("hil_*.toml")
+    if p.stem not in ("hil_ideal", "hil_realtime")
+)
+
+
+def test_every_fault_kind_has_a_scenario() -> None:
+    kinds = {f.kind for s in SCENARIOS for f in load_config(REPO / "scenarios" / s).faults}
+    assert kinds == {
+        "drop",
+        "delay",
+        "corrupt",
+        "length",
+        "duplicate",
+        "reorder",
+        "mute",
+        "babble",
+        "replay",
+    }
+
+
+@pytest.mark.slow
+@pytest.mark.hil
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_fault_scenario_detected(scenario: str, tmp_path: Path) -> None:
+    cfg = load_config(REPO / "scenarios" / scenario, {"bus.port": random.randint(40000, 49000)})
+    rep = run(cfg, tmp_path)
+    assert rep["status"] == "completed", rep["status"]
+    for kind in cfg.expect.detected:
+        assert rep["faults"][kind]["injected"] > 0
+        assert rep["faults"][kind]["detected"], rep["faults"][kind]
+    if cfg.expect.bench_safe:
+        assert rep["detected"]["bench"]["watchdog_trips"] >= 1
+    tx, rx = _blf_count(tmp_path / "traffic.blf")
+    assert tx == rep["frames"]["tx"] and rx == rep["frames"]["rx"]
+
+
+@pytest.mark.slow
+@pytest.mark.hil
+def test_mute_stops_harness_when_configured(tmp_path: Path) -> None:
+    cfg = load_config(
+        REPO / "scenarios" / "hil_mute.toml",
+        {"bus.port": random.randint(40000, 49000), "loop.on_fault": "stop"},
+    )
+    rep = run(cfg, tmp_path)
+    assert rep["status"] == "stopped: bench SAFE"
+    assert rep["ticks"] < round(cfg.duration / cfg.period)
