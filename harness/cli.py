@@ -120,6 +120,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         if args.command == "sweep":
             print(f"rotorflap: {args.scenario}: kind is '{scn.kind}', not 'sweep'", file=sys.stderr)
             return 2
+        from harness.results import ResultsFolder
+        from harness.scenario import to_toml
+
+        ResultsFolder(out).write_scenario(to_toml(scn))  # first, so a failed run says what it ran
         res = runs.run_scenario(scn)
         runs.write_result(res, scn, out, plots=not args.no_plots)
         if scn.kind == "modes":
@@ -129,7 +133,12 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "modes":
         from harness.scenario import with_overrides
 
-        scn = _load(args.scenario or str(DEFAULT_MODES))
+        if args.scenario is None and not DEFAULT_MODES.is_file():
+            from harness.scenario import parse_scenario
+
+            scn = parse_scenario({"scenario": {"name": "modes", "kind": "modes"}})  # FMU defaults
+        else:
+            scn = _load(args.scenario or str(DEFAULT_MODES))
         if scn.kind != "modes":
             scn = with_overrides(scn, {}, kind="modes")
         res = runs.run_modes(scn)

@@ -38,11 +38,15 @@ class CosimError(RuntimeError):
 
 
 def find_fmu(name: str) -> Path:
-    """Path of ``<name>.fmu``: ``rotorflap_fmu.fmu_path(name)`` if the package is
-    installed, else ``$ROTORFLAP_FMU_DIR``, else the newest ``build*/fmus`` of the repo."""
+    """Path of ``<name>.fmu``: ``$ROTORFLAP_FMU_DIR/<name>.fmu`` when that variable is set
+    (an error if the file is not there), else ``rotorflap_fmu.fmu_path(name)`` (the installed
+    package), else the newest ``build*/fmus/<name>.fmu`` of this source tree."""
     env = os.environ.get("ROTORFLAP_FMU_DIR")
-    if env and (Path(env) / f"{name}.fmu").is_file():
-        return Path(env) / f"{name}.fmu"
+    if env:
+        p = Path(env) / f"{name}.fmu"
+        if p.is_file():
+            return p
+        raise FileNotFoundError(f"{p} does not exist (ROTORFLAP_FMU_DIR={env!r})")
     try:
         import rotorflap_fmu  # type: ignore[import-not-found]
 
@@ -70,6 +74,10 @@ def _extract(fmu_path: Path) -> str:
 
     key = (str(fmu_path.resolve()), fmu_path.stat().st_mtime)
     d = _EXTRACTED.get(key)
+    if not _EXTRACTED:
+        import atexit
+
+        atexit.register(cleanup_extracted)
     if d is None or not os.path.isdir(d):
         d = extract(str(fmu_path), unzipdir=tempfile.mkdtemp(prefix="rotorflap-fmu-"))
         _EXTRACTED[key] = d

@@ -460,5 +460,21 @@ def write_result(res: RunResult, scn: Scenario, out: Path, plots: bool = True) -
         from harness import plots as P
 
         written += P.plot_result(res, folder)
-    written.append(folder.write_summary({"scenario": scn.name, **res.summary}))
+    written.append(folder.write_summary({"scenario": scn.name, **res.summary, "provenance": provenance()}))
     return written
+
+
+def provenance() -> dict[str, Any]:
+    """When and with which FMU files (path, GUID) a result was made."""
+    import time
+
+    out: dict[str, Any] = {"created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "fmus": {}}
+    for name in (N.ROTOR_FMU, N.CONTROLLER_FMU):
+        try:
+            from fmpy import read_model_description
+
+            p = C.find_fmu(name)
+            out["fmus"][name] = {"path": str(p), "guid": read_model_description(str(p)).guid}
+        except Exception:  # noqa: BLE001 - provenance is best effort (fakes in tests)
+            out["fmus"][name] = None
+    return out

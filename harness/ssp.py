@@ -98,7 +98,8 @@ def _component(name: str, source: str, md_vars: dict[str, Any], connectors: list
     return "\n".join(out)
 
 
-def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float, stop_time: float) -> str:
+def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float, stop_time: float,
+              omega: float | None = None) -> str:
     """SystemStructure.ssd text for a scenario (FMU model descriptions from fmpy)."""
     rvars = {v.name: v for v in rotor_md.modelVariables}
     cvars = {v.name: v for v in controller_md.modelVariables}
@@ -118,10 +119,10 @@ def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float
     for a, b in N.controller_to_rotor(flap_model, nb):
         if a in cvars and b in rvars:
             conns.append(("controller", a, "rotor", b))
-    cparams: dict[str, Any] = {N.CTRL_MODE: scn.controller.mode}
-    for i, w in enumerate(scn.controller.weights, start=1):
-        cparams[N.idx(N.CTRL_WEIGHT, i)] = w
-    cparams.update(scn.controller.parameters)
+    from harness.runs import controller_parameters
+
+    explicit = {N.CTRL_MODE, *scn.controller.parameters}
+    cparams = {k: v for k, v in controller_parameters(scn, omega).items() if k in cvars or k in explicit}
     missing = [k for k in cparams if k not in cvars]
     if missing:
         raise KeyError(f"MulticyclicController.fmu has no variable(s) {missing}")
@@ -184,7 +185,7 @@ def export_ssp(scn: Scenario, out_file: str | Path, rotor_fmu: str | Path | None
         omega = float(start) if start is not None else 2 * math.pi
     h = 2 * math.pi / (float(omega) * scn.simulation.steps_per_rev)
     revs = scn.simulation.trim_revs + scn.controller.loop_revs + scn.simulation.record_revs
-    ssd = build_ssd(scn, rmd, cmd, h, revs * 2 * math.pi / float(omega))
+    ssd = build_ssd(scn, rmd, cmd, h, revs * 2 * math.pi / float(omega), float(omega))
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("SystemStructure.ssd", ssd)

@@ -6,6 +6,7 @@ collect the FMU's log messages so tests can check that an error names the parame
 
 from __future__ import annotations
 
+import ctypes
 import math
 import shutil
 import tempfile
@@ -18,6 +19,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 import rotorflap_fmu
+from fmi_checks import _LOGGER6 as LOGGER6
 
 OMEGA = 392.0 * 2.0 * math.pi / 60.0
 REV = 2.0 * math.pi / OMEGA
@@ -46,13 +48,16 @@ class RotorSim:
         self._dir = extract(str(self.fmu_file), unzipdir=tempfile.mkdtemp(prefix="rf_test_"))
         self.messages: list[str] = []
 
-        def log(_env, _inst, status, _cat, message):  # noqa: ANN001
-            self.messages.append(message.decode(errors="replace"))
+        def log(_env, _inst, status, _cat, message, arg):  # noqa: ANN001
+            text = message or b""
+            if text == b"%s" and arg:  # the glue logs (fmt "%s", text): see fmi_checks
+                text = ctypes.string_at(arg)
+            self.messages.append(text.decode(errors="replace"))
 
-        self._logger = fmi2CallbackLoggerTYPE(log)
+        self._logger = LOGGER6(log)
         # no memory callbacks: the FMU must cope with NULL (canNotUseMemoryManagementFunctions)
         cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
+        cb.logger = ctypes.cast(self._logger, fmi2CallbackLoggerTYPE)
         self._cb = cb
         self.fmu = FMU2Slave(
             guid=self.md.guid,

@@ -12,6 +12,7 @@ import pytest
 
 from harness.can.bridge import run
 from harness.can.config import load_config
+from harness.can.dbc import load_database
 
 REPO = Path(__file__).resolve().parents[1]
 TOL_DEG = 0.1  # docs/HIL.md: ZOH at 500 Hz (0.05 deg) + quantisation (0.001 deg) + margin
@@ -40,6 +41,14 @@ def _check_reproduction(rep: dict, out: Path) -> None:
     tx, rx = _blf_count(out / "traffic.blf")
     assert tx == rep["frames"]["tx"] and rx == rep["frames"]["rx"]
     assert rep["frames"]["tx_by_id"]["0x101"] == rep["ticks"]  # every command frame recorded
+    db = load_database()
+    with can.BLFReader(str(out / "traffic.blf")) as r:  # the log decodes with cantools
+        names = {
+            db.decode_message(m.arbitration_id, m.data)
+            and db.get_message_by_frame_id(m.arbitration_id).name
+            for m in r
+        }
+    assert {"ACT_CMD_B1", "ACT_FB_B5", "BENCH_STATUS", "HEARTBEAT_HARNESS", "BENCH_CTRL"} <= names
 
 
 @pytest.mark.hil
@@ -178,3 +187,49 @@ def test_mute_stops_harness_when_configured(tmp_path: Path) -> None:
     rep = run(cfg, tmp_path)
     assert rep["status"] == "stopped: bench SAFE"
     assert rep["ticks"] < round(cfg.duration / cfg.period)
+
+
+def test_command_line_entry_points(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """harness.can.bridge:main (rotorflap hil) and harness.can.bench:main (rotorflap-bench)."""
+    import json
+
+    from harness.can import bench, bridge
+
+    ch = f"cli-{uuid.uuid4().hex}"
+    scen = str(REPO / "scenarios" / "hil_ideal.toml")
+    rc = bridge.main(
+        [
+            scen,
+            "--out",
+            str(tmp_path / "run"),
+            "--interface",
+            "virtual",
+            "--channel",
+            ch,
+            "--duration",
+            "0.2",
+        ]
+    )
+    assert rc == 0
+    rep = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert rep["status"] == "completed" and rep["ticks"] == 100
+    assert (tmp_path / "run" / "traffic.blf").is_file() and (
+        tmp_path / "run" / "traffic.meta.json"
+    ).is_file()
+    rc = bench.main(
+        [
+            scen,
+            "--interface",
+            "virtual",
+            "--channel",
+            ch,
+            "--duration",
+            "0.1",
+            "--report",
+            str(tmp_path / "bench.json"),
+        ]
+    )
+    assert rc == 0
+    brep = json.loads((tmp_path / "bench.json").read_text())
+    assert brep["state"] == "SAFE" and brep["frames_sent"] > 0  # never armed: stays SAFE
+    capsys.readouterr()

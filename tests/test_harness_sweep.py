@@ -98,3 +98,15 @@ def test_dask_sweep_resumes_after_kill(tmp_path: Path) -> None:
     assert len(files) == 16
     ys = sorted(json.loads(p.read_text())["result"]["y"] for p in files)
     assert ys == [float(i * i) for i in range(16)]
+
+
+def test_existing_scheduler_used_unchanged(tmp_path: Path) -> None:
+    """--scheduler ADDRESS: the points run on that cluster, which is left running as it was."""
+    from dask.distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        recs = S.run_points([{"x": 2}, {"x": 3}], slow_point, tmp_path / "o", scheduler=cluster.scheduler_address,
+                            progress=False)
+        assert [r["result"]["y"] for r in recs] == [4.0, 9.0]
+        with Client(cluster.scheduler_address) as c:
+            assert len(c.scheduler_info()["workers"]) == 1

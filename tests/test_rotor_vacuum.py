@@ -24,7 +24,8 @@ from rotor_sim import OMEGA, REV, RotorSim, harmonic
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
 import derive_flap  # noqa: E402
 
-VACUUM = {"air.density": 0.0, "rotor.twist": 0.0}
+VACUUM = {"air.density": 0.0, "rotor.twist": 0.0, "flap.inertia": 9.7e-4, "flap.firstMoment": 0.0137}
+# the unbalanced flap of the derivation (S_f > 0) exercises every coupling term
 I_F, S_F = 9.7e-4, 0.0137
 CHORD = 0.0492 * 5.1816
 HINGE_D = (1.0 - 0.35 - 0.25) * CHORD  # hinge aft of the elastic axis
@@ -94,6 +95,7 @@ def test_jacobi_integral_constant_over_100_revolutions() -> None:
         **VACUUM,
         "blade.nModes": 6,
         "blade.root.lagDamping": 0.0,
+        "blade.structuralDamping": 0.0,
         "actuator.damping": 0.0,
         "flap.initialDeflection": 0.03,
         "blade.initialModal[1]": 0.05,

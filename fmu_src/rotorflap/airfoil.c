@@ -76,7 +76,14 @@ void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const
     const double Utot = sqrt(U2 + UR * UR);
     const double chord = geom->chord, b = 0.5 * chord;
     const double phi = atan2(UP, UT);
-    const double alpha = wrap_pi(s->theta - phi);
+    const int reverse0 = UT < 0.0;
+    /* quasi-steady Theodorsen (C(k) = 1): the pitch rate adds the downwash at
+     * the three-quarter chord, (1/2 - a) b thetaDot / UT, to the angle of attack
+     * (normal flow only; Theodorsen 1935, NACA Report 496, eq. for the
+     * circulatory lift) */
+    const double aEA = geom->elasticAxis;
+    const double qsRate = reverse0 ? 0.0 : (0.5 - aEA) * 0.5 * geom->chord * s->thetaDot / UT;
+    const double alpha = wrap_pi(s->theta - phi + qsRate);
     const double mach = (s->soundSpeed > 0.0) ? U / s->soundSpeed : 0.0;
     const int reverse = UT < 0.0;
     /* folded angle: the angle to the chord line as seen from the edge the air meets first */
@@ -114,6 +121,18 @@ void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const
     /* drag along the total velocity (yawed flow): in-plane part rho/2 c cd Utot U */
     const double D = 0.5 * s->rho * chord * cd * Utot * U;
     double Mac = q * chord * chord * cm; /* about the quarter chord, nose up + */
+    /* non-circulatory (apparent-mass) lift and moment of the basic section,
+     * Theodorsen with h positive down: L = pi rho b^2 (h'' + U theta' - b a theta''),
+     * M_ea = pi rho b^2 (b a h'' - U b (1/2 - a) theta' - b^2 (1/8 + a^2) theta'');
+     * here hDDot is positive up.  The moment term -pi rho b^3 U theta'/2.. is the
+     * aerodynamic pitch damping a torsionally soft blade relies on. */
+    double Lnc = 0.0, Mnc = 0.0;
+    if (!reverse0) {
+        const double pb2 = M_PI * s->rho * b * b, hdd = -s->hDDot;
+        Lnc = pb2 * (hdd + UT * s->thetaDot - b * aEA * s->thetaDDot);
+        Mnc = pb2 * (b * aEA * hdd - UT * b * (0.5 - aEA) * s->thetaDot -
+                     b * b * (0.125 + aEA * aEA) * s->thetaDDot);
+    }
 
     double H = 0.0, dM = 0.0, dL = 0.0;
     if (geom->hasFlap) {
@@ -144,10 +163,11 @@ void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const
     const double Lb = L - dL;
     const double Fyb = (-Lb * UP - D * UT) / U, Fzb = (Lb * UT - D * UP) / U;
     const double Fn = Fzb * cos(s->theta) - Fyb * sin(s->theta);
-    const double Mx = Mac + Fn * b * (geom->elasticAxis + 0.5) + dM;
+    const double Mx = Mac + Fn * b * (geom->elasticAxis + 0.5) + dM + Mnc;
 
-    out->Fy = Fy;
-    out->Fz = Fz;
+    /* apparent-mass lift acts normal to the chord */
+    out->Fy = Fy - Lnc * sin(s->theta);
+    out->Fz = Fz + Lnc * cos(s->theta);
     out->Mx = Mx;
     out->H = H;
     out->alpha = alpha;

@@ -43,14 +43,15 @@ void rotor_default_params(RotorParams *p)
     p->blade.lagDamping = 1472.8;
     p->blade.nElements = 10;
     p->blade.nModes = 8;
+    p->structuralDamping = 0.01;
     p->flapModel = FLAP_COUPLED;
     p->flapEnabled = 1;
     p->flapMidspan = 0.83;
     p->flapSpan = 0.9144;           /* 36 in (Table 3) */
     p->flapChordRatio = 0.35;
     p->flapOverhang = 0.10;
-    p->flapFirstMoment = 0.0137;
-    p->flapInertia = 9.7e-4;
+    p->flapFirstMoment = 0.0;
+    p->flapInertia = 1.24e-3;
     p->actuatorStiffness = 81.52 * 1.3558179483314004;  /* ft lb/rad -> N m/rad */
     p->actuatorDamping = 0.005 * 1.3558179483314004;
     p->nStations = 20;
@@ -96,6 +97,8 @@ int rotor_check_params(const RotorParams *p, char *err, size_t errlen)
     CHECK(isfinite(p->elasticAxis) && p->elasticAxis >= 0.0 && p->elasticAxis <= 1.0,
           "blade.elasticAxis = %g: allowed range [0, 1] (chord fraction from the leading edge)",
           p->elasticAxis);
+    CHECK(isfinite(p->structuralDamping) && p->structuralDamping >= 0.0 && p->structuralDamping < 1.0,
+          "blade.structuralDamping = %g: allowed range [0, 1)", p->structuralDamping);
     CHECK(p->nStations >= 4 && p->nStations <= RF_MAX_STATIONS,
           "aero.stations = %d: allowed range [4, %d]", p->nStations, RF_MAX_STATIONS);
     CHECK(p->inflowModel >= 1 && p->inflowModel <= 3,
@@ -313,7 +316,7 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
         ss.theta = th + r->stTheta[s] + phi;
         ss.thetaDot = thd + phid;
         ss.thetaDDot = thdd + phidd;
-        ss.hDot = wd;
+        ss.hDot = 0.0; /* the plunge velocity is already in UP */
         ss.hDDot = wdd;
         airfoil_section_loads(&r->airfoil, &r->geom, &ss, &sl);
         double Fz = sl.Fz, Fy = sl.Fy, Mx = sl.Mx;
@@ -359,7 +362,7 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
             ss.theta = th + r->fpTheta[g] + phi;
             ss.thetaDot = thd + phid;
             ss.thetaDDot = thdd + phidd;
-            ss.hDot = wd;
+            ss.hDot = 0.0; /* in UP already (eq. 21's C_hh (-w') U_t equals C_ha (-U_t U_p)) */
             ss.hDDot = wdd;
             ss.delta = 0.0;
             ss.deltaDot = 0.0;
@@ -506,6 +509,7 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
         r->K[i][i] = r->modal.freq[i] * fabs(r->modal.freq[i]); /* keeps a divergent mode's sign */
         r->F0[i] = r->modal.f0[i];
         for (int j = 0; j < r->nm; j++) r->D[i][j] = r->modal.C[i][j] + r->modal.G[i][j];
+        r->D[i][i] += 2.0 * p->structuralDamping * fabs(r->modal.freq[i]);
     }
 
     /* flap coupling: integrate the section matrices over the flap span */

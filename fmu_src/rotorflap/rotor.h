@@ -27,6 +27,7 @@ typedef struct {
     double elasticAxis;      /* chord fraction aft of the leading edge (0.25 = quarter chord) */
     /* blade structure */
     BladeConfig blade;       /* radius, omega, theta0, twist, precone are filled from the above */
+    double structuralDamping; /* viscous modal damping ratio of every blade mode */
     /* flap */
     int flapModel;
     int flapEnabled;         /* 0: blade without flap (no flap DOF) */

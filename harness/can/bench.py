@@ -318,8 +318,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.clock:
         cfg.bench.clock = a.clock
     stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    old_handlers = {
+        sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGTERM, signal.SIGINT)
+    }
     bus = make_bus(cfg.bus)
     bench = Bench(cfg, bus)
     try:
@@ -333,6 +334,8 @@ def main(argv: list[str] | None = None) -> int:
             tmp.replace(a.report)
         else:
             print(json.dumps(rep, indent=2))
+        for sig, handler in old_handlers.items():
+            signal.signal(sig, handler)
     return 0
 
 

@@ -156,11 +156,9 @@ class Bridge:
             self.fb_timed_out[i] = False
             e = int(s["CmdCounterEcho"])
             q = self.unanswered[i]
-            if (
-                int(s["Flags"]) & 0x8 == 0
-                and int(s["Status"]) != SAFE
-                and any(c == e for _, c, _ in q)
-            ):
+            if int(s["Status"]) == SAFE:
+                q.clear()  # a SAFE bench ignores commands: nothing in flight will be answered
+            elif int(s["Flags"]) & 0x8 == 0 and any(c == e for _, c, _ in q):
                 while q:
                     k, c, t_sent = q.popleft()
                     if c == e:
@@ -487,8 +485,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--no-spawn", action="store_true", help="do not start the bench (it runs elsewhere)"
     )
+    ap.add_argument("--duration", type=float, help="run length in seconds (overrides the scenario)")
     a = ap.parse_args(argv)
     cfg = load_config(a.scenario)
+    if a.duration:
+        cfg.loop.duration_s = a.duration
     if a.interface:
         cfg.bus.interface = a.interface
     if a.channel:
