@@ -454,8 +454,17 @@ def optimal_update(T: np.ndarray, z: np.ndarray, weights: Sequence[float]) -> np
     return sol
 
 
-def clip_amplitudes(theta: np.ndarray, max_amp: float) -> np.ndarray:
-    th = theta.reshape(-1, 2).copy()
-    amp = np.hypot(th[:, 0], th[:, 1])
-    scale = np.where(amp > max_amp, max_amp / np.maximum(amp, 1e-300), 1.0)
-    return (th * scale[:, None]).ravel()
+def command_peak(theta: np.ndarray, harmonics: Sequence[int], samples: int = 720) -> float:
+    """max over a revolution of |sum_n c_n cos(n psi) + s_n sin(n psi)| (every blade sees the
+    same command, phase-shifted)."""
+    psi = 2.0 * np.pi * np.arange(samples) / samples
+    th = np.asarray(theta, dtype=float).reshape(-1, 2)
+    ang = np.outer(psi, np.asarray(harmonics, dtype=float))
+    return float(np.max(np.abs(np.cos(ang) @ th[:, 0] + np.sin(ang) @ th[:, 1])))
+
+
+def clip_peak(theta: np.ndarray, harmonics: Sequence[int], max_peak: float) -> np.ndarray:
+    """Scale all control harmonics by one factor so the synthesized command's peak is at most
+    ``max_peak`` (the limit MulticyclicController.fmu applies as controller.maxAmplitude)."""
+    peak = command_peak(theta, harmonics)
+    return np.asarray(theta, dtype=float) * (max_peak / peak if peak > max_peak else 1.0)

@@ -382,7 +382,7 @@ def run_closed_loop(scn: Scenario) -> RunResult:
                     # when the rotor's nonlinearity makes J grow, keep the old theta if all fail
                     step = C.optimal_update(ident.T, z, c.weights)
                     for _attempt in range(4):
-                        cand = C.clip_amplitudes(theta + step, max_amp)
+                        cand = C.clip_peak(theta + step, harmonics, max_amp)
                         m.restore(s0)
                         zc = C.measure_z(m, C.harmonic_command(harmonics, cand, m.nb), c.settle_revs)
                         jc = H.objective(zc, c.weights)

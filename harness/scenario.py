@@ -110,8 +110,9 @@ class Controller(_Section):
     iterations: Annotated[int, Field(ge=1, le=50)] = 2
     #: revolutions run with the FMU controller in the loop (source = "fmu")
     loop_revs: Annotated[int, Field(ge=1, le=2000)] = 60
-    #: upper bound on any control harmonic amplitude
-    max_amplitude_deg: Annotated[float, Field(gt=0.0, le=30.0)] = 10.0
+    #: limit on the peak over a revolution of the synthesized blade command (all harmonics
+    #: scaled by one factor), as controller.maxAmplitude of the controller FMU
+    max_amplitude_deg: Annotated[float, Field(gt=0.0, le=30.0)] = 5.0
     #: further MulticyclicController.fmu parameters by FMU variable name (source = "fmu")
     parameters: dict[str, float | int | bool | str] = {}
 

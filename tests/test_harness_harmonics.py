@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from harness import harmonics as H
-from harness.cosim import clip_amplitudes, harmonic_command, optimal_update
+from harness.cosim import clip_peak, command_peak, harmonic_command, optimal_update
 
 
 def psi_grid(revs: int = 2, k: int = 72) -> np.ndarray:
@@ -64,6 +64,11 @@ def test_harmonic_command_blade_phases() -> None:
         assert u[i] == pytest.approx(0.1 * np.cos(4 * pi) + 0.2 * np.sin(5 * pi))
 
 
-def test_clip_amplitudes() -> None:
-    th = clip_amplitudes(np.array([3.0, 4.0, 0.1, 0.0]), 1.0)
-    np.testing.assert_allclose(th, [0.6, 0.8, 0.1, 0.0])
+def test_command_peak_and_clip() -> None:
+    """Peak of 3 cos 4psi + 4 sin 4psi is 5 (closed form); of cos 4psi + cos 6psi it is 2 (psi = 0)."""
+    assert command_peak(np.array([3.0, 4.0]), [4]) == pytest.approx(5.0, rel=1e-6)
+    assert command_peak(np.array([1.0, 0.0, 1.0, 0.0]), [4, 6]) == pytest.approx(2.0)
+    th = clip_peak(np.array([1.0, 0.0, 1.0, 0.0]), [4, 6], 0.5)
+    np.testing.assert_allclose(th, [0.25, 0.0, 0.25, 0.0])
+    small = np.array([0.1, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(clip_peak(small, [4, 6], 0.5), small)
