@@ -77,10 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     t1, c1 = measure(points, fn, 1, "w1")
     t2, c2 = measure(points, fn, 2, "w2")
     load1 = os.getloadavg()
+    section = "synthetic" if not args.scenario else f"scenario {Path(args.scenario).name}"
     lines = [
-        "# Sweep benchmark: 1 vs 2 Dask workers",
-        "",
-        "Measured by `benchmarks/bench_sweep.py` (numbers are not asserted by any test).",
+        f"## {section}",
         "",
         f"- workload: {what}",
         f"- machine: {platform.machine()}, {os.cpu_count()} logical cores, Python {platform.python_version()}",
@@ -99,9 +98,26 @@ def main(argv: list[str] | None = None) -> int:
         "Summed compute time above the serial one means the workers were slowed down (shared cores).",
         "",
     ]
-    Path(args.out).write_text("\n".join(lines), encoding="utf-8")
+    write_section(Path(args.out), section, "\n".join(lines))
     print("\n".join(lines))
     return 0
+
+
+HEADER = ("# Sweep benchmark: 1 vs 2 Dask workers\n\nMeasured by `benchmarks/bench_sweep.py` (numbers are "
+          "not asserted by any test); one section per workload, rewritten when that workload is rerun.\n")
+
+
+def write_section(path: Path, section: str, text: str) -> None:
+    """Replace (or append) the ``## section`` part of the report."""
+    old = path.read_text(encoding="utf-8") if path.is_file() else HEADER
+    if not old.startswith("# "):
+        old = HEADER
+    parts = old.split("\n## ")
+    head, rest = parts[0], parts[1:]
+    rest = [r for r in rest if not r.startswith(section + "\n")]
+    rest.append(text.removeprefix("## "))
+    path.write_text(head.rstrip("\n") + "\n\n## " + "\n\n## ".join(r.strip("\n") for r in rest) + "\n",
+                    encoding="utf-8")
 
 
 if __name__ == "__main__":

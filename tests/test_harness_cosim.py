@@ -117,7 +117,8 @@ def test_closed_loop_harness_reduces_J(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(runs, "ROTOR_FACTORY", fake_factory())
     scn = load_scenario(SCENARIOS / "fig7_forward_speed.toml")
     p = with_overrides(scn, {"flap.model": 2, "simulation.trim_revs": 2, "controller.settle_revs": 3,
-                             "simulation.steps_per_rev": 60}, kind="closed_loop")
+                             "simulation.steps_per_rev": 60, "controller.max_amplitude_deg": 30.0},
+                       kind="closed_loop")
     res = runs.run_closed_loop(p)
     s = res.summary
     assert s["J_ratio"] < 0.01
@@ -141,7 +142,7 @@ def test_controller_fmu_agrees_with_harness(monkeypatch: pytest.MonkeyPatch, mod
     monkeypatch.setattr(runs, "ROTOR_FACTORY", fake_factory(nb=nb))
     scn = load_scenario(SCENARIOS / "fig7_forward_speed.toml")
     common = {"flap.model": 1, "simulation.trim_revs": 2, "controller.settle_revs": 3,
-              "simulation.steps_per_rev": 60}
+              "simulation.steps_per_rev": 60, "controller.max_amplitude_deg": 30.0}
     ref = runs.run_closed_loop(with_overrides(scn, common, kind="closed_loop")).summary
     fmu = runs.run_closed_loop(with_overrides(scn, {**common, "controller.source": "fmu", "controller.mode": mode,
                                                    "controller.loop_revs": 70}, kind="closed_loop")).summary

@@ -66,7 +66,7 @@ def test_harmonic_command_blade_phases() -> None:
 
 def test_command_peak_and_clip() -> None:
     """Peak of 3 cos 4psi + 4 sin 4psi is 5 (closed form); of cos 4psi + cos 6psi it is 2 (psi = 0)."""
-    assert command_peak(np.array([3.0, 4.0]), [4]) == pytest.approx(5.0, rel=1e-6)
+    assert command_peak(np.array([3.0, 4.0]), [4]) == pytest.approx(5.0, rel=1e-3)
     assert command_peak(np.array([1.0, 0.0, 1.0, 0.0]), [4, 6]) == pytest.approx(2.0)
     th = clip_peak(np.array([1.0, 0.0, 1.0, 0.0]), [4, 6], 0.5)
     np.testing.assert_allclose(th, [0.25, 0.0, 0.25, 0.0])

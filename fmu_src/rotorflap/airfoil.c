@@ -83,7 +83,10 @@ void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const
      * circulatory lift) */
     const double aEA = geom->elasticAxis;
     const double qsRate = reverse0 ? 0.0 : (0.5 - aEA) * 0.5 * geom->chord * s->thetaDot / UT;
-    const double alpha = wrap_pi(s->theta - phi + qsRate);
+    const double alpha = wrap_pi(s->theta - phi);
+    /* the section's own lift, drag and moment see the pitch-rate downwash; the flap hinge
+     * moment keeps the geometric angle (its pitch-rate part is ch_ad, eq. 29) */
+    const double alphaL = wrap_pi(alpha + qsRate);
     const double mach = (s->soundSpeed > 0.0) ? U / s->soundSpeed : 0.0;
     const int reverse = UT < 0.0;
     /* folded angle: the angle to the chord line as seen from the edge the air meets first */
@@ -96,7 +99,7 @@ void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const
     double pg = 1.0;
     if (af->model == AIRFOIL_C81) {
         C81Coeffs k;
-        c81_lookup(&af->table, alpha, mach, geom->hasFlap ? s->delta : 0.0, &k);
+        c81_lookup(&af->table, alphaL, mach, geom->hasFlap ? s->delta : 0.0, &k);
         cl = k.cl;
         cd = k.cd;
         cm = k.cm;
@@ -109,11 +112,14 @@ void airfoil_section_loads(const AirfoilData *af, const SectionGeom *geom, const
         pg = 1.0 / sqrt(1.0 - m * m);
         /* lift: slope * sin(a) cos(a) -> slope * a for small a, antisymmetric,
          * period pi, so reverse flow sees the plate from the trailing edge */
-        cl = af->liftSlope * pg * 0.5 * sin(2.0 * alpha);
-        cd = af->cd0 + af->cd1 * afold + af->cd2 * afold * afold;
+        double afoldL = alphaL;
+        if (afoldL > 0.5 * M_PI) afoldL -= M_PI;
+        if (afoldL < -0.5 * M_PI) afoldL += M_PI;
+        cl = af->liftSlope * pg * 0.5 * sin(2.0 * alphaL);
+        cd = af->cd0 + af->cd1 * afoldL + af->cd2 * afoldL * afoldL;
         /* cm about the quarter chord: cm0 in normal flow; in reverse flow the
          * aerodynamic centre is the 3/4 chord point */
-        cm = reverse ? -0.5 * cl * cos(alpha) : af->cm0;
+        cm = reverse ? -0.5 * cl * cos(alphaL) : af->cm0;
         if (mach > AIRFOIL_PG_MACH_CAP) clamped = 1;
     }
     const double q = 0.5 * s->rho * U2;

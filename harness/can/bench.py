@@ -67,6 +67,7 @@ class Bench:
         self.set_seen: set[int] = set()
         self.set_counter = -1
         self.tx = 0
+        self.ticks = 0
         self.last_status = -1.0
         self.t_start = clock()
         self.harness_seen = -1.0
@@ -234,9 +235,13 @@ class Bench:
 
     def tick(self, now: float) -> None:
         self.check_watchdog(now)
+        self.ticks += 1
         if self.cfg.bench.clock == "wall" or self.state == SAFE:
             self.phys.advance(self.T)
-            self.send_feedback()
+            # SAFE: feedback at 1/10 of the loop rate (state is also in BENCH_STATUS); this keeps
+            # an idle bench from flooding the bus, and its own multicast echo, before arming
+            if self.state != SAFE or self.ticks % 10 == 0:
+                self.send_feedback()
         if now - self.last_status >= 0.1:
             self.send_status(now)
 
