@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from fmi_checks import _LOGGER6 as LOGGER6
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 import rotorflap_fmu
-from fmi_checks import _LOGGER6 as LOGGER6
 
 OMEGA = 392.0 * 2.0 * math.pi / 60.0
 REV = 2.0 * math.pi / OMEGA
@@ -48,7 +48,7 @@ class RotorSim:
         self._dir = extract(str(self.fmu_file), unzipdir=tempfile.mkdtemp(prefix="rf_test_"))
         self.messages: list[str] = []
 
-        def log(_env, _inst, status, _cat, message, arg):  # noqa: ANN001
+        def log(_env, _inst, status, _cat, message, arg):
             text = message or b""
             if text == b"%s" and arg:  # the glue logs (fmt "%s", text): see fmi_checks
                 text = ctypes.string_at(arg)
@@ -74,7 +74,7 @@ class RotorSim:
         v = self.vars[name]
         return v.valueReference, v.type
 
-    def set(self, name: str, value: float | int | bool | str) -> None:
+    def set(self, name: str, value: float | bool | str) -> None:
         vr, typ = self._vr(name)
         try:
             if typ == "Real":
@@ -131,7 +131,7 @@ class RotorSim:
     ) -> dict[str, np.ndarray]:
         """Steps to t_end with communication step h; records outputs after each step."""
         rec: dict[str, list[float]] = {k: [] for k in ["time", *outputs]}
-        n = int(round((t_end - self.time) / h))
+        n = round((t_end - self.time) / h)
         for _ in range(n):
             if inputs is not None:
                 inputs(self.time, self)
@@ -149,7 +149,7 @@ class RotorSim:
             self.fmu.freeInstance()
             shutil.rmtree(self._dir, ignore_errors=True)
 
-    def __enter__(self) -> RotorSim:
+    def __enter__(self) -> RotorSim:  # noqa: PYI034
         return self
 
     def __exit__(self, *exc: object) -> None:

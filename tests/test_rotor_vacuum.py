@@ -18,11 +18,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from rotor_sim import OMEGA, REV, RotorSim, harmonic
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-import derive_flap  # noqa: E402
+import derive_flap
 
 VACUUM = {"air.density": 0.0, "rotor.twist": 0.0, "flap.inertia": 9.7e-4, "flap.firstMoment": 0.0137}
 # the unbalanced flap of the derivation (S_f > 0) exercises every coupling term
