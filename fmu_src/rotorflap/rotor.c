@@ -63,9 +63,9 @@ void rotor_default_params(RotorParams *p)
     p->trimGain = 0.7;
     p->trimTolerance = 1e-3;
     p->trimRevsPerUpdate = 2;
-    p->stepsPerRev = 180;
-    p->maxIterations = 4;
-    p->iterTolerance = 1e-9;
+    p->stepsPerRev = 360;
+    p->maxIterations = 2;
+    p->iterTolerance = 1e-6;
     p->nGauges = 0;
 }
 
@@ -243,6 +243,31 @@ static double inflow_local(const Rotor *r, const RotorParams *p, const RotorInpu
     return inflow_at(&r->inflow, rR, psi);
 }
 
+/* the elastic-axis kinematics a section's aerodynamics needs, in one pass over the modes */
+typedef struct {
+    double u, vd, v1, wd, wdd, w1, phi, phid, phidd;
+} SectionKin;
+
+static inline void section_kin(const BladeShape *sh, const double *z, const double *zd,
+                               const double *zdd, int nm, SectionKin *k)
+{
+    double u = 0, vd = 0, v1 = 0, wd = 0, wdd = 0, w1 = 0, ph = 0, phd = 0, phdd = 0;
+    for (int m = 0; m < nm; m++) {
+        const double *q = sh->q[m];
+        u += q[SH_U] * z[m];
+        v1 += q[SH_V1] * z[m];
+        w1 += q[SH_W1] * z[m];
+        ph += q[SH_PHI] * z[m];
+        vd += q[SH_V] * zd[m];
+        wd += q[SH_W] * zd[m];
+        phd += q[SH_PHI] * zd[m];
+        wdd += q[SH_W] * zdd[m];
+        phdd += q[SH_PHI] * zdd[m];
+    }
+    k->u = u; k->vd = vd; k->v1 = v1; k->wd = wd; k->wdd = wdd; k->w1 = w1;
+    k->phi = ph; k->phid = phd; k->phidd = phdd;
+}
+
 /* Generalized forces f (size nz) on blade b at azimuth psi from aerodynamics
  * and from the control-pitch acceleration. */
 static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInputs *in, int b,
@@ -286,15 +311,10 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
     for (int s = 0; s < p->nStations; s++) {
         const BladeShape *sh = &r->stShape[s];
         const double x = r->stX[s];
-        const double u = msum(sh, SH_U, z, nm);
-        const double vd = msum(sh, SH_V, zd, nm);
-        const double v1 = msum(sh, SH_V1, z, nm);
-        const double wd = msum(sh, SH_W, zd, nm);
-        const double wdd = msum(sh, SH_W, zdd, nm);
-        const double w1 = msum(sh, SH_W1, z, nm) + p->precone;
-        const double phi = msum(sh, SH_PHI, z, nm);
-        const double phid = msum(sh, SH_PHI, zd, nm);
-        const double phidd = msum(sh, SH_PHI, zdd, nm);
+        SectionKin kn;
+        section_kin(sh, z, zd, zdd, nm, &kn);
+        const double u = kn.u, vd = kn.vd, v1 = kn.v1, wd = kn.wd, wdd = kn.wdd;
+        const double w1 = kn.w1 + p->precone, phi = kn.phi, phid = kn.phid, phidd = kn.phidd;
         const double lam = inflow_local(r, p, in, x / R, psi);
         ss.UT = Om * (x + u) + VR * sinp + vd + v1 * VR * cosp;
         ss.UP = lam * Om * R + wd + w1 * VR * cosp;
@@ -331,15 +351,10 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
         for (int g = 0; g < RF_FLAP_POINTS; g++) {
             const BladeShape *sh = &r->fpShape[g];
             const double x = r->fpX[g];
-            const double u = msum(sh, SH_U, z, nm);
-            const double vd = msum(sh, SH_V, zd, nm);
-            const double v1 = msum(sh, SH_V1, z, nm);
-            const double wd = msum(sh, SH_W, zd, nm);
-            const double wdd = msum(sh, SH_W, zdd, nm);
-            const double w1 = msum(sh, SH_W1, z, nm) + p->precone;
-            const double phi = msum(sh, SH_PHI, z, nm);
-            const double phid = msum(sh, SH_PHI, zd, nm);
-            const double phidd = msum(sh, SH_PHI, zdd, nm);
+            SectionKin kn;
+            section_kin(sh, z, zd, zdd, nm, &kn);
+            const double u = kn.u, vd = kn.vd, v1 = kn.v1, wd = kn.wd, wdd = kn.wdd;
+            const double w1 = kn.w1 + p->precone, phi = kn.phi, phid = kn.phid, phidd = kn.phidd;
             const double lam = inflow_local(r, p, in, x / R, psi);
             SectionLoads base, withf;
             ss.UT = Om * (x + u) + VR * sinp + vd + v1 * VR * cosp;
@@ -687,7 +702,10 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
     for (int i = 0; i < nz; i++) {
         zp[i] = bs->z[i] + h * bs->zd[i] + 0.25 * h * h * bs->zdd[i];
         zdp[i] = bs->zd[i] + 0.5 * h * bs->zdd[i];
-        zdd1[i] = bs->zdd[i];
+        /* predictor: accelerations extrapolated linearly from the last two steps, so the
+         * fixed-point iteration starts O(h^2) from its answer */
+        zdd1[i] = bs->hPrev > 0.0 ? bs->zdd[i] + (h / bs->hPrev) * (bs->zdd[i] - bs->zddPrev[i])
+                                  : bs->zdd[i];
     }
     if (nz > nm && ns == nm) {
         zdd1[nm] = dPdd;
@@ -722,6 +740,8 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         }
         if (change <= p->iterTolerance * scale) break;
     }
+    for (int i = 0; i < nz; i++) bs->zddPrev[i] = bs->zdd[i];
+    bs->hPrev = h;
     for (int i = 0; i < nz; i++) {
         bs->z[i] = zp[i] + 0.25 * h * h * zdd1[i];
         bs->zd[i] = zdp[i] + 0.5 * h * zdd1[i];

@@ -90,6 +90,8 @@ typedef struct {
 /* Per-blade dynamic state: z = (q[0..nm-1], delta_f) */
 typedef struct {
     double z[RF_MAX_MODES + 1], zd[RF_MAX_MODES + 1], zdd[RF_MAX_MODES + 1];
+    double zddPrev[RF_MAX_MODES + 1]; /* accelerations one step back (predictor) */
+    double hPrev;                     /* that step's length; 0 before the first step */
 } BladeState;
 
 typedef struct {

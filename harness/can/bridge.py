@@ -46,6 +46,7 @@ class BenchHandle:
         self.stop_evt = threading.Event()
         if cfg.bus.interface == "virtual":
             # two real-time loops share one interpreter: hand the GIL over quickly (default 5 ms)
+            self._switch = sys.getswitchinterval()
             sys.setswitchinterval(5e-5)
             self.bus = make_bus(cfg.bus)
             self.bench = Bench(cfg, self.bus)
@@ -77,6 +78,7 @@ class BenchHandle:
             self.stop_evt.set()
             self.thread.join(5.0)
             self.bus.shutdown()
+            sys.setswitchinterval(self._switch)
             return self.bench.report()
         if self.proc is not None:
             if self.proc.poll() is None:
@@ -202,6 +204,15 @@ class Bridge:
         return max((self.rec.last_tx.get(i, 0.0) for i in ids), default=0.0)
 
     # -- tx ------------------------------------------------------------------------------
+    def _limit(self, i: int, signal: str, value: float) -> float:
+        """Clip a command to its DBC range; every clip is counted (``command_clipped``)."""
+        sig = self.codec.by_name[f"ACT_CMD_B{i + 1}"].get_signal_by_name(signal)
+        lo, hi = float(sig.minimum), float(sig.maximum)  # type: ignore[arg-type]
+        if lo <= value <= hi:
+            return value
+        self.detected["command_clipped"] += 1
+        return min(max(value, lo), hi)
+
     def send(self, msg: can.Message) -> None:
         try:
             self.bus.send(msg)
@@ -279,8 +290,8 @@ class Bridge:
                     m = self.codec.encode(
                         f"ACT_CMD_B{i + 1}",
                         counter=ctr,
-                        ActuatorCmd=float(np.clip(cmd[i], -0.2618, 0.2618)),
-                        HingeMomentCmd=float(np.clip(hinge[i], -30.0, 30.0)),
+                        ActuatorCmd=self._limit(i, "ActuatorCmd", float(cmd[i])),
+                        HingeMomentCmd=self._limit(i, "HingeMomentCmd", float(hinge[i])),
                     )
                     self.unanswered[i].append((k, ctr, time.perf_counter()))
                     self.send(m)

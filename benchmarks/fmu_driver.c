@@ -1,0 +1,109 @@
+/*
+ * fmu_driver.c -- steps an FMI 2.0 co-simulation FMU binary from C, with no
+ * Python in the loop, and prints the wall time per simulated revolution.
+ * Used by benchmarks/bench_rotor.py (real-time factor without importer
+ * overhead, and under callgrind for the breakdown by function).
+ *
+ *   fmu_driver BINARY.so UNZIPDIR GUID REVS STEPS_PER_REV [name=value ...]
+ *
+ * Real parameters only (name=value), set in initialization mode.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    (void)env;
+    (void)category;
+    if (status < fmi2Warning) return;
+    va_list ap;
+    va_start(ap, message);
+    fprintf(stderr, "[%s] ", name);
+    vfprintf(stderr, message, ap);
+    fprintf(stderr, "\n");
+    va_end(ap);
+}
+
+#define LOAD(T, f)                                                                             \
+    T f = (T)dlsym(lib, #f);                                                                   \
+    if (!f) {                                                                                  \
+        fprintf(stderr, "missing %s\n", #f);                                                   \
+        return 2;                                                                              \
+    }
+
+int main(int argc, char **argv)
+{
+    if (argc < 6) {
+        fprintf(stderr, "usage: %s BINARY UNZIPDIR GUID REVS STEPS_PER_REV [name=value ...]\n",
+                argv[0]);
+        return 2;
+    }
+    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "%s\n", dlerror());
+        return 2;
+    }
+    LOAD(fmi2InstantiateTYPE *, fmi2Instantiate)
+    LOAD(fmi2SetupExperimentTYPE *, fmi2SetupExperiment)
+    LOAD(fmi2EnterInitializationModeTYPE *, fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationModeTYPE *, fmi2ExitInitializationMode)
+    LOAD(fmi2SetRealTYPE *, fmi2SetReal)
+    LOAD(fmi2SetIntegerTYPE *, fmi2SetInteger)
+    LOAD(fmi2DoStepTYPE *, fmi2DoStep)
+    LOAD(fmi2GetRealTYPE *, fmi2GetReal)
+    LOAD(fmi2FreeInstanceTYPE *, fmi2FreeInstance)
+
+    char uri[4200];
+    snprintf(uri, sizeof uri, "file://%s/resources/", argv[2]);
+    fmi2CallbackFunctions cb = {logger, NULL, NULL, NULL, NULL};
+    fmi2Component c = fmi2Instantiate("bench", fmi2CoSimulation, argv[3], uri, &cb, fmi2False,
+                                      fmi2False);
+    if (!c) return 3;
+    const int revs = atoi(argv[4]), spr = atoi(argv[5]);
+    if (fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) return 3;
+    if (fmi2EnterInitializationMode(c) > fmi2Warning) return 3;
+    double omega = 392.0 * 2.0 * 3.14159265358979323846 / 60.0;
+    for (int i = 6; i < argc; i++) {
+        /* vr=value (Real) or vr:i=value (Integer) */
+        unsigned vr;
+        double v;
+        int iv;
+        if (sscanf(argv[i], "%u:i=%d", &vr, &iv) == 2) {
+            fmi2Integer x = iv;
+            if (fmi2SetInteger(c, &vr, 1, &x) > fmi2Warning) return 4;
+        } else if (sscanf(argv[i], "%u=%lf", &vr, &v) == 2) {
+            if (fmi2SetReal(c, &vr, 1, &v) > fmi2Warning) return 4;
+            if (vr == 3) omega = v; /* rotor.omega */
+        } else {
+            fprintf(stderr, "bad argument %s\n", argv[i]);
+            return 2;
+        }
+    }
+    if (fmi2ExitInitializationMode(c) > fmi2Warning) return 3;
+    const double rev = 2.0 * 3.14159265358979323846 / omega, h = rev / spr;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    double t = 0.0, sink = 0.0;
+    const fmi2ValueReference out = 303; /* hub.force[3] */
+    for (long k = 0; k < (long)revs * spr; k++) {
+        if (fmi2DoStep(c, t, h, fmi2True) > fmi2Warning) return 5;
+        t += h;
+        double y;
+        fmi2GetReal(c, &out, 1, &y);
+        sink += y;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double wall = (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec);
+    printf("%.9f %.9f %.6g\n", wall / revs, rev, sink / ((double)revs * spr));
+    fmi2FreeInstance(c);
+    dlclose(lib);
+    return 0;
+}
