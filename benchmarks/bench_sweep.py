@@ -35,7 +35,9 @@ def cpu_point(point: dict[str, Any]) -> dict[str, Any]:
     return {"acc": acc, "x": point["x"]}
 
 
-def measure(points: list[dict[str, Any]], fn: Any, workers: int, context: Any) -> tuple[float, float]:
+def measure(
+    points: list[dict[str, Any]], fn: Any, workers: int, context: Any
+) -> tuple[float, float]:
     """(wall time, summed per-point compute time)."""
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as d:
         t0 = time.perf_counter()
@@ -48,11 +50,19 @@ def measure(points: list[dict[str, Any]], fn: Any, workers: int, context: Any) -
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenario", help="a kind = 'sweep' scenario to time instead of synthetic points")
-    ap.add_argument("--limit", type=int, default=None, help="use only the first N points of the scenario")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--scenario", help="a kind = 'sweep' scenario to time instead of synthetic points"
+    )
+    ap.add_argument(
+        "--limit", type=int, default=None, help="use only the first N points of the scenario"
+    )
     ap.add_argument("--points", type=int, default=16, help="synthetic points (default 16)")
-    ap.add_argument("--work", type=int, default=20_000_000, help="loop iterations per synthetic point")
+    ap.add_argument(
+        "--work", type=int, default=20_000_000, help="loop iterations per synthetic point"
+    )
     ap.add_argument("--out", default=str(HERE / "SWEEP.md"))
     args = ap.parse_args(argv)
 
@@ -84,14 +94,18 @@ def main(argv: list[str] | None = None) -> int:
         f"- workload: {what}",
         f"- machine: {platform.machine()}, {os.cpu_count()} logical cores, Python {platform.python_version()}",
         f"- date (UTC): {time.strftime('%Y-%m-%d %H:%M', time.gmtime())}",
-        (f"- 1-min load average before / after: {load0[0]:.2f} / {load1[0]:.2f} (other jobs on the "
-         "machine compete for the cores; a load near the core count hides the second worker's gain)"),
+        (
+            f"- 1-min load average before / after: {load0[0]:.2f} / {load1[0]:.2f} (other jobs on the "
+            "machine compete for the cores; a load near the core count hides the second worker's gain)"
+        ),
         "- wall time includes starting the local cluster (`LocalCluster`, processes, 1 thread per worker)",
         "",
         "| configuration | wall time, s | summed point compute time, s | points/s | speed-up vs 1 worker |",
         "|---|---:|---:|---:|---:|",
-        (f"| in-process, no Dask (`--workers 0`) | {t_serial:.2f} | {c0:.2f} | {len(points) / t_serial:.2f} "
-         f"| {t1 / t_serial:.2f} |"),
+        (
+            f"| in-process, no Dask (`--workers 0`) | {t_serial:.2f} | {c0:.2f} | {len(points) / t_serial:.2f} "
+            f"| {t1 / t_serial:.2f} |"
+        ),
         f"| Dask, 1 worker | {t1:.2f} | {c1:.2f} | {len(points) / t1:.2f} | 1.00 |",
         f"| Dask, 2 workers | {t2:.2f} | {c2:.2f} | {len(points) / t2:.2f} | {t1 / t2:.2f} |",
         "",
@@ -103,8 +117,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-HEADER = ("# Sweep benchmark: 1 vs 2 Dask workers\n\nMeasured by `benchmarks/bench_sweep.py` (numbers are "
-          "not asserted by any test); one section per workload, rewritten when that workload is rerun.\n")
+HEADER = (
+    "# Sweep benchmark: 1 vs 2 Dask workers\n\nMeasured by `benchmarks/bench_sweep.py` (numbers are "
+    "not asserted by any test); one section per workload, rewritten when that workload is rerun.\n"
+)
 
 
 def write_section(path: Path, section: str, text: str) -> None:
@@ -116,8 +132,10 @@ def write_section(path: Path, section: str, text: str) -> None:
     head, rest = parts[0], parts[1:]
     rest = [r for r in rest if not r.startswith(section + "\n")]
     rest.append(text.removeprefix("## "))
-    path.write_text(head.rstrip("\n") + "\n\n## " + "\n\n## ".join(r.strip("\n") for r in rest) + "\n",
-                    encoding="utf-8")
+    path.write_text(
+        head.rstrip("\n") + "\n\n## " + "\n\n## ".join(r.strip("\n") for r in rest) + "\n",
+        encoding="utf-8",
+    )
 
 
 if __name__ == "__main__":

@@ -33,47 +33,79 @@ def _load(path: str) -> object:
 
 
 def _add_cluster(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="address of a running Dask scheduler (e.g. tcp://host:8786); used unchanged")
-    p.add_argument("--workers", metavar="N", type=int, default=None,
-                   help="workers of the local Dask cluster (default: one per core; 0 = serial, no Dask)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="address of a running Dask scheduler (e.g. tcp://host:8786); used unchanged",
+    )
+    p.add_argument(
+        "--workers",
+        metavar="N",
+        type=int,
+        default=None,
+        help="workers of the local Dask cluster (default: one per core; 0 = serial, no Dask)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="rotorflap", description="RotorFlap scenario runner (FMU co-simulation harness)")
+    ap = argparse.ArgumentParser(
+        prog="rotorflap", description="RotorFlap scenario runner (FMU co-simulation harness)"
+    )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("run", help="run a scenario and write its results folder",
-                       description="Run a scenario file (any kind; kind = 'sweep' runs the sweep on Dask) and write "
-                                   "scenario.toml, summary.json, CSV and PNG to the results folder.")
+    p = sub.add_parser(
+        "run",
+        help="run a scenario and write its results folder",
+        description="Run a scenario file (any kind; kind = 'sweep' runs the sweep on Dask) and write "
+        "scenario.toml, summary.json, CSV and PNG to the results folder.",
+    )
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML file")
     p.add_argument("--out", metavar="DIR", help="results folder (default: results/<scenario name>)")
     p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
     _add_cluster(p)
 
-    p = sub.add_parser("modes", help="print the rotating natural frequencies (and write the fan plot)",
-                       description="Modal table of the blade at the nominal rotor speed and fan plot data.")
-    p.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
-                   help=f"scenario TOML file (default: {DEFAULT_MODES.name})")
+    p = sub.add_parser(
+        "modes",
+        help="print the rotating natural frequencies (and write the fan plot)",
+        description="Modal table of the blade at the nominal rotor speed and fan plot data.",
+    )
+    p.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        nargs="?",
+        default=None,
+        help=f"scenario TOML file (default: {DEFAULT_MODES.name})",
+    )
     p.add_argument("--out", metavar="DIR", help="also write a results folder here")
 
-    p = sub.add_parser("sweep", help="run a kind = 'sweep' scenario on Dask (resumable)",
-                       description="Run a sweep scenario; finished points are kept in DIR/points/ and not recomputed "
-                                   "when the same sweep is run again.")
+    p = sub.add_parser(
+        "sweep",
+        help="run a kind = 'sweep' scenario on Dask (resumable)",
+        description="Run a sweep scenario; finished points are kept in DIR/points/ and not recomputed "
+        "when the same sweep is run again.",
+    )
     p.add_argument("scenario", metavar="SCENARIO", help="sweep scenario TOML file")
     p.add_argument("--out", metavar="DIR", help="results folder (default: results/<scenario name>)")
     p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
     _add_cluster(p)
 
-    p = sub.add_parser("export-ssp", help="write an SSP 1.0 archive (both FMUs, connections, parameters)",
-                       description="Export the rotor + controller system of a scenario as an SSP 1.0 .ssp archive "
-                                   "(runs in libcosim / OSP without the harness).")
+    p = sub.add_parser(
+        "export-ssp",
+        help="write an SSP 1.0 archive (both FMUs, connections, parameters)",
+        description="Export the rotor + controller system of a scenario as an SSP 1.0 .ssp archive "
+        "(runs in libcosim / OSP without the harness).",
+    )
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML file")
     p.add_argument("--out", metavar="FILE", help="output .ssp file (default: <scenario name>.ssp)")
 
-    p = sub.add_parser("hil", help="hardware-in-the-loop over CAN (harness.can.bridge)", add_help=False,
-                       description="Delegates to harness.can.bridge:main; see `rotorflap hil --help`.")
+    p = sub.add_parser(
+        "hil",
+        help="hardware-in-the-loop over CAN (harness.can.bridge)",
+        add_help=False,
+        description="Delegates to harness.can.bridge:main; see `rotorflap hil --help`.",
+    )
     p.add_argument("args", nargs=argparse.REMAINDER, help="arguments for the CAN bridge")
     return ap
 
@@ -84,7 +116,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             from harness.can.bridge import main as hil_main  # written by the HIL developer
         except ImportError as e:
-            print(f"rotorflap hil: the CAN bridge (harness.can.bridge) is not available: {e}", file=sys.stderr)
+            print(
+                f"rotorflap hil: the CAN bridge (harness.can.bridge) is not available: {e}",
+                file=sys.stderr,
+            )
             return 2
         return int(hil_main(argv[1:]) or 0)
     args = build_parser().parse_args(argv)
@@ -100,7 +135,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"rotorflap: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("rotorflap: interrupted (finished files are complete; rerun to resume a sweep)", file=sys.stderr)
+        print(
+            "rotorflap: interrupted (finished files are complete; rerun to resume a sweep)",
+            file=sys.stderr,
+        )
         return 130
 
 
@@ -113,8 +151,14 @@ def _dispatch(args: argparse.Namespace) -> int:
         if scn.kind == "sweep":
             from harness.sweep import run_sweep
 
-            s = run_sweep(scn, out, scheduler=args.scheduler, workers=args.workers,
-                          progress=not args.no_progress, plots=not args.no_plots)
+            s = run_sweep(
+                scn,
+                out,
+                scheduler=args.scheduler,
+                workers=args.workers,
+                progress=not args.no_progress,
+                plots=not args.no_plots,
+            )
             print(f"{scn.name}: {s['ok']}/{s['points']} points ok -> {out}")
             return 0 if s["failed"] == 0 else 1
         if args.command == "sweep":

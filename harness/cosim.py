@@ -56,7 +56,9 @@ def find_fmu(name: str) -> Path:
     except (ImportError, AttributeError, FileNotFoundError, OSError):
         pass
     repo = Path(__file__).resolve().parent.parent
-    cands = sorted(repo.glob(f"build*/fmus/{name}.fmu"), key=lambda p: p.stat().st_mtime, reverse=True)
+    cands = sorted(
+        repo.glob(f"build*/fmus/{name}.fmu"), key=lambda p: p.stat().st_mtime, reverse=True
+    )
     if cands:
         return cands[0]
     raise FileNotFoundError(
@@ -93,8 +95,9 @@ def cleanup_extracted() -> None:
 class FmuInstance:
     """One FMI 2.0 co-simulation instance, addressed by variable names."""
 
-    def __init__(self, fmu_path: str | Path, instance_name: str | None = None,
-                 start_time: float = 0.0) -> None:
+    def __init__(
+        self, fmu_path: str | Path, instance_name: str | None = None, start_time: float = 0.0
+    ) -> None:
         from fmpy import calloc, free, read_model_description
         from fmpy.fmi2 import (
             FMU2Slave,
@@ -110,7 +113,8 @@ class FmuInstance:
         self.messages: list[str] = []
         unzip = _extract(self.path)
         self.fmu = FMU2Slave(
-            guid=self.md.guid, unzipDirectory=unzip,
+            guid=self.md.guid,
+            unzipDirectory=unzip,
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=instance_name or self.md.coSimulation.modelIdentifier,
         )
@@ -147,8 +151,10 @@ class FmuInstance:
             return fn(*args, **kw)
         except Exception as e:  # noqa: BLE001 - fmpy raises FMICallException / Exception
             log = "\n  ".join(self.messages[-10:])
-            raise CosimError(f"{self.path.name}: {getattr(fn, '__name__', fn)} failed: {e}"
-                             + (f"\n  FMU log:\n  {log}" if log else "")) from None
+            raise CosimError(
+                f"{self.path.name}: {getattr(fn, '__name__', fn)} failed: {e}"
+                + (f"\n  FMU log:\n  {log}" if log else "")
+            ) from None
 
     def has(self, name: str) -> bool:
         return name in self.vars
@@ -293,12 +299,15 @@ def cosine_command(amplitude: float, harmonic: int, phase: float, nb: int) -> Co
 class RotorMaster:
     """Fixed-step master for the rotor and, optionally, the controller."""
 
-    def __init__(self, rotor: FmuInstance, controller: FmuInstance | None = None,
-                 steps_per_rev: int = 120) -> None:
+    def __init__(
+        self, rotor: FmuInstance, controller: FmuInstance | None = None, steps_per_rev: int = 120
+    ) -> None:
         self.rotor = rotor
         self.controller = controller
         self.steps_per_rev = steps_per_rev
-        self.nb = int(rotor.get(N.NB)) if rotor.has(N.NB) else len(rotor.array_names(N.ACTUATOR_INPUT))
+        self.nb = (
+            int(rotor.get(N.NB)) if rotor.has(N.NB) else len(rotor.array_names(N.ACTUATOR_INPUT))
+        )
         self.flap_model = int(rotor.get(N.FLAP_MODEL)) if rotor.has(N.FLAP_MODEL) else 1
         self.omega = float(rotor.get(N.OMEGA))
         if self.omega <= 0:
@@ -313,18 +322,26 @@ class RotorMaster:
         for lab, nm in zip(N.HUB_LOAD_LABELS, N.HUB_LOADS, strict=True):
             rec.append((lab, nm))
         rec.append(("Mz", N.idx(N.HUB_MOMENT, 3)))
-        for lab, nm in (("thrust", N.THRUST), ("power", N.POWER), ("CTsigma", N.CT_SIGMA),
-                        ("trim_residual", N.TRIM_RESIDUAL)):
+        for lab, nm in (
+            ("thrust", N.THRUST),
+            ("power", N.POWER),
+            ("CTsigma", N.CT_SIGMA),
+            ("trim_residual", N.TRIM_RESIDUAL),
+        ):
             rec.append((lab, nm))
         for i in range(1, self.nb + 1):
-            rec += [(f"delta_f{i}", N.idx(N.FLAP_DEFLECTION, i)),
-                    (f"hinge_moment{i}", N.idx(N.FLAP_HINGE_MOMENT, i)),
-                    (f"actuator_power{i}", N.idx(N.ACTUATOR_POWER, i))]
+            rec += [
+                (f"delta_f{i}", N.idx(N.FLAP_DEFLECTION, i)),
+                (f"hinge_moment{i}", N.idx(N.FLAP_HINGE_MOMENT, i)),
+                (f"actuator_power{i}", N.idx(N.ACTUATOR_POWER, i)),
+            ]
         self.n_gauges = len(rotor.array_names(N.LOADS_FLAP_MOMENT))
         for g in range(1, self.n_gauges + 1):
-            rec += [(f"flap_moment{g}", N.idx(N.LOADS_FLAP_MOMENT, g)),
-                    (f"chord_moment{g}", N.idx(N.LOADS_CHORD_MOMENT, g)),
-                    (f"torsion_moment{g}", N.idx(N.LOADS_TORSION_MOMENT, g))]
+            rec += [
+                (f"flap_moment{g}", N.idx(N.LOADS_FLAP_MOMENT, g)),
+                (f"chord_moment{g}", N.idx(N.LOADS_CHORD_MOMENT, g)),
+                (f"torsion_moment{g}", N.idx(N.LOADS_TORSION_MOMENT, g)),
+            ]
         rec = [(lab, nm) for lab, nm in rec if rotor.has(nm)]
         self.rec_labels = [lab for lab, _ in rec]
         self.rec_vrs = rotor.vrs([nm for _, nm in rec])
@@ -427,8 +444,13 @@ def measure_z(master: RotorMaster, command: CommandFn, settle_revs: int) -> np.n
     return hub_z(rec, master.nb, master.steps_per_rev)
 
 
-def identify_T(master: RotorMaster, harmonics: Sequence[int], theta0: np.ndarray,
-               perturbation: float, settle_revs: int) -> Identification:
+def identify_T(
+    master: RotorMaster,
+    harmonics: Sequence[int],
+    theta0: np.ndarray,
+    perturbation: float,
+    settle_revs: int,
+) -> Identification:
     """Finite-difference T by FMU-state rollback (one perturbation per control)."""
     s0 = master.save()
     try:
@@ -443,7 +465,9 @@ def identify_T(master: RotorMaster, harmonics: Sequence[int], theta0: np.ndarray
         master.restore(s0)
     finally:
         master.free(s0)
-    return Identification(T=np.column_stack(cols), z0=z0, theta0=theta0.copy(), perturbation=perturbation)
+    return Identification(
+        T=np.column_stack(cols), z0=z0, theta0=theta0.copy(), perturbation=perturbation
+    )
 
 
 def optimal_update(T: np.ndarray, z: np.ndarray, weights: Sequence[float]) -> np.ndarray:

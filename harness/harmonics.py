@@ -19,7 +19,9 @@ def _check_whole_revs(psi: np.ndarray) -> None:
         raise ValueError("need a 1-D azimuth array with at least two samples")
 
 
-def harmonic(psi: Sequence[float] | np.ndarray, x: Sequence[float] | np.ndarray, n: int) -> tuple[float, float]:
+def harmonic(
+    psi: Sequence[float] | np.ndarray, x: Sequence[float] | np.ndarray, n: int
+) -> tuple[float, float]:
     """(cosine, sine) coefficient of the n/rev harmonic of x(psi).
 
     ``psi`` must cover whole revolutions with uniform spacing, end point excluded."""
@@ -29,7 +31,9 @@ def harmonic(psi: Sequence[float] | np.ndarray, x: Sequence[float] | np.ndarray,
     k = psi.size
     if n == 0:
         return float(np.mean(x)), 0.0
-    return float(2.0 / k * np.sum(x * np.cos(n * psi))), float(2.0 / k * np.sum(x * np.sin(n * psi)))
+    return float(2.0 / k * np.sum(x * np.cos(n * psi))), float(
+        2.0 / k * np.sum(x * np.sin(n * psi))
+    )
 
 
 def amplitude(psi: Sequence[float] | np.ndarray, x: Sequence[float] | np.ndarray, n: int) -> float:
@@ -63,6 +67,8 @@ def objective(z: np.ndarray, weights: Sequence[float]) -> float:
     return float(z @ (w * z))
 
 
-def trig_fit(psi: np.ndarray, x: np.ndarray, harmonics: Sequence[int]) -> dict[int, tuple[float, float]]:
+def trig_fit(
+    psi: np.ndarray, x: np.ndarray, harmonics: Sequence[int]
+) -> dict[int, tuple[float, float]]:
     """Several harmonics at once (see :func:`harmonic`)."""
     return {n: harmonic(psi, x, n) for n in harmonics}

@@ -116,8 +116,11 @@ def controller_to_rotor(flap_model: int, nb: int) -> list[tuple[str, str]]:
     target = rotor_control_input(flap_model)
     return [(idx(CTRL_OUTPUT, i), idx(target, i)) for i in range(1, nb + 1)]
 
+
 # MulticyclicController.fmu parameters / outputs beyond DESIGN.md's table
-CTRL_T = "controller.T"  # [1..60] row-major 10 x 6 (rows z: Fx_c, Fx_s, ... My_s; cols n1c, n1s, ...)
+CTRL_T = (
+    "controller.T"  # [1..60] row-major 10 x 6 (rows z: Fx_c, Fx_s, ... My_s; cols n1c, n1s, ...)
+)
 CTRL_HARMONICS = "controller.harmonics"  # [1..3]
 CTRL_SETTLE_REVS = "controller.settleRevs"
 CTRL_PERTURBATION = "controller.perturbation"  # rad

@@ -29,11 +29,14 @@ def _save(fig: Any, folder: ResultsFolder, name: str) -> Path:
     return p
 
 
-def fig3_spanwise(span: Mapping[str, Sequence[float]], folder: ResultsFolder, title: str = "") -> Path:
+def fig3_spanwise(
+    span: Mapping[str, Sequence[float]], folder: ResultsFolder, title: str = ""
+) -> Path:
     fig, axs = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
     r = np.asarray(span["r_R"])
-    for ax, kind, lab in zip(axs, ("flap", "chord", "torsion"),
-                             ("flap bending", "chord bending", "torsion"), strict=True):
+    for ax, kind, lab in zip(
+        axs, ("flap", "chord", "torsion"), ("flap bending", "chord bending", "torsion"), strict=True
+    ):
         ax.plot(r, np.asarray(span[f"{kind}_moment_hpp_Nm"]), "o-")
         ax.set_ylabel(f"{lab} moment\nhalf peak-to-peak, N m")
         ax.grid(True, alpha=0.3)
@@ -69,7 +72,10 @@ def fan_plot(fan: Mapping[str, np.ndarray], folder: ResultsFolder, max_harmonic:
     for n in range(1, max_harmonic + 1):
         ax.plot(x, n * x, color="0.7", lw=0.7)
         ax.annotate(f"{n}/rev", (x[-1], n * x[-1]), fontsize=7, color="0.5")
-    finite = np.concatenate([np.asarray(v)[np.isfinite(v)] for k, v in fan.items() if k.startswith("mode")] or [np.zeros(1)])
+    finite = np.concatenate(
+        [np.asarray(v)[np.isfinite(v)] for k, v in fan.items() if k.startswith("mode")]
+        or [np.zeros(1)]
+    )
     ax.set_ylim(0, 1.1 * max(float(np.max(finite)) if finite.size else 1.0, 1.0))
     ax.set_xlabel("rotor speed $\\Omega$, rad/s")
     ax.set_ylabel("natural frequency, rad/s")
@@ -78,7 +84,9 @@ def fan_plot(fan: Mapping[str, np.ndarray], folder: ResultsFolder, max_harmonic:
     return _save(fig, folder, "fan_plot.png")
 
 
-def closed_loop_history(unc: Mapping[str, np.ndarray], ctl: Mapping[str, np.ndarray], folder: ResultsFolder) -> Path:
+def closed_loop_history(
+    unc: Mapping[str, np.ndarray], ctl: Mapping[str, np.ndarray], folder: ResultsFolder
+) -> Path:
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for rec, lab in ((unc, "without control"), (ctl, "with control")):
         axs[0].plot(rec["psi_deg"], rec["Fz_N"], label=lab)
@@ -103,16 +111,30 @@ def _by_model(rows: Sequence[Mapping[str, Any]], x: str) -> dict[int, list[Mappi
     return out
 
 
-def _panel3(rows: Sequence[Mapping[str, Any]], x: str, xlabel: str, title: str, name: str,
-            folder: ResultsFolder, j_absolute: bool) -> Path:
+def _panel3(
+    rows: Sequence[Mapping[str, Any]],
+    x: str,
+    xlabel: str,
+    title: str,
+    name: str,
+    folder: ResultsFolder,
+    j_absolute: bool,
+) -> Path:
     fig, axs = plt.subplots(3, 1, figsize=(6, 9), sharex=True)
     for model, rs in sorted(_by_model(rows, x).items()):
         xs = [float(r[x]) for r in rs]
         lab = MODEL_LABEL.get(model, f"flap.model {model}")
         if j_absolute:
-            line, = axs[0].plot(xs, [r["J_controlled"] for r in rs], "o-", label=f"{lab}, controlled")
-            axs[0].plot(xs, [r["J_uncontrolled"] for r in rs], "s--", color=line.get_color(),
-                        label=f"{lab}, uncontrolled")
+            (line,) = axs[0].plot(
+                xs, [r["J_controlled"] for r in rs], "o-", label=f"{lab}, controlled"
+            )
+            axs[0].plot(
+                xs,
+                [r["J_uncontrolled"] for r in rs],
+                "s--",
+                color=line.get_color(),
+                label=f"{lab}, uncontrolled",
+            )
         else:
             axs[0].plot(xs, [r["J_ratio"] for r in rs], "o-", label=lab)
         axs[1].plot(xs, [r["control_hpp_deg"] for r in rs], "o-", label=lab)
@@ -129,24 +151,46 @@ def _panel3(rows: Sequence[Mapping[str, Any]], x: str, xlabel: str, title: str, 
 
 
 def fig6_flap_location(rows: Sequence[Mapping[str, Any]], folder: ResultsFolder) -> Path:
-    return _panel3(rows, "flap.midspan", "flap midspan, r/R",
-                   "Flap models vs flap location (Fig. 6)", "fig6_flap_location.png", folder, False)
+    return _panel3(
+        rows,
+        "flap.midspan",
+        "flap midspan, r/R",
+        "Flap models vs flap location (Fig. 6)",
+        "fig6_flap_location.png",
+        folder,
+        False,
+    )
 
 
 def fig7_forward_speed(rows: Sequence[Mapping[str, Any]], folder: ResultsFolder) -> Path:
-    return _panel3(rows, "flight.advance_ratio", "advance ratio $\\mu$",
-                   "Flap models vs forward speed (Fig. 7)", "fig7_forward_speed.png", folder, True)
+    return _panel3(
+        rows,
+        "flight.advance_ratio",
+        "advance ratio $\\mu$",
+        "Flap models vs forward speed (Fig. 7)",
+        "fig7_forward_speed.png",
+        folder,
+        True,
+    )
 
 
-def fig8_9_hub_loads(rows: Sequence[Mapping[str, Any]], folder: ResultsFolder, x: str = "flight.advance_ratio",
-                     nb: int | None = None) -> list[Path]:
+def fig8_9_hub_loads(
+    rows: Sequence[Mapping[str, Any]],
+    folder: ResultsFolder,
+    x: str = "flight.advance_ratio",
+    nb: int | None = None,
+) -> list[Path]:
     groups = _by_model(rows, x)
     if not groups:
         return []
     nb = nb or int(next(iter(groups.values()))[0].get("Nb", 5))
     paths = []
     for fname, labs, titles in (
-        ("fig8_hub_forces.png", ("Fx", "Fy", "Fz"), ("longitudinal force", "lateral force", "vertical force")),
+        (
+            "fig8_hub_forces.png",
+            ("Fx", "Fy", "Fz"),
+            ("longitudinal force", "lateral force", "vertical force"),
+        ),
         ("fig9_hub_moments.png", ("Mx", "My"), ("rolling moment", "pitching moment")),
     ):
         fig, axs = plt.subplots(len(labs), 1, figsize=(6, 3 * len(labs)), sharex=True)
@@ -155,14 +199,24 @@ def fig8_9_hub_loads(rows: Sequence[Mapping[str, Any]], folder: ResultsFolder, x
             for model, rs in sorted(groups.items()):
                 xs = [float(r[x]) for r in rs]
                 name = MODEL_LABEL.get(model, f"flap.model {model}")
-                line, = ax.plot(xs, [r[f"controlled.{key}"] for r in rs], "o-", label=f"with control, {name}")
-                ax.plot(xs, [r[f"uncontrolled.{key}"] for r in rs], "s--", color=line.get_color(), mfc="none",
-                        label=f"without control, {name}")
+                (line,) = ax.plot(
+                    xs, [r[f"controlled.{key}"] for r in rs], "o-", label=f"with control, {name}"
+                )
+                ax.plot(
+                    xs,
+                    [r[f"uncontrolled.{key}"] for r in rs],
+                    "s--",
+                    color=line.get_color(),
+                    mfc="none",
+                    label=f"without control, {name}",
+                )
             ax.set_ylabel(f"{nb}/rev {ttl}, {'N' if lab.startswith('F') else 'N m'}")
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7)
         axs[-1].set_xlabel("advance ratio $\\mu$" if x == "flight.advance_ratio" else x)
-        axs[0].set_title(f"{nb}/rev hub {'forces (Fig. 8)' if lab.startswith('F') else 'moments (Fig. 9)'}")
+        axs[0].set_title(
+            f"{nb}/rev hub {'forces (Fig. 8)' if lab.startswith('F') else 'moments (Fig. 9)'}"
+        )
         paths.append(_save(fig, folder, fname))
     return paths
 
@@ -177,7 +231,11 @@ def plot_result(res: Any, folder: ResultsFolder) -> list[Path]:
     elif res.kind == "modes":
         out.append(fan_plot(res.tables["fan.csv"], folder))
     elif res.kind == "closed_loop":
-        out.append(closed_loop_history(res.tables["uncontrolled.csv"], res.tables["controlled.csv"], folder))
+        out.append(
+            closed_loop_history(
+                res.tables["uncontrolled.csv"], res.tables["controlled.csv"], folder
+            )
+        )
     return out
 
 

@@ -30,7 +30,9 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX + path.name + ".", dir=path.parent)
     try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""})) as f:
+        with os.fdopen(
+            fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""})
+        ) as f:
             yield f
             f.flush()
             os.fsync(f.fileno())
@@ -77,14 +79,19 @@ def read_json(path: str | Path) -> Any:
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
-def write_csv(path: str | Path, columns: Mapping[str, Sequence[float] | np.ndarray],
-              comments: Sequence[str] = ()) -> Path:
+def write_csv(
+    path: str | Path,
+    columns: Mapping[str, Sequence[float] | np.ndarray],
+    comments: Sequence[str] = (),
+) -> Path:
     """One header row of column names (units in the names, e.g. ``psi_deg``), then rows."""
     names = list(columns)
     arrays = [np.asarray(columns[n]) for n in names]
     n = {len(a) for a in arrays}
     if len(n) > 1:
-        raise ValueError(f"CSV columns have different lengths: {dict(zip(names, map(len, arrays), strict=True))}")
+        raise ValueError(
+            f"CSV columns have different lengths: {dict(zip(names, map(len, arrays), strict=True))}"
+        )
     buf = io.StringIO()
     for c in comments:
         buf.write(f"# {c}\n")
@@ -102,9 +109,15 @@ def _fmt(v: Any) -> str:
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:
-    lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if not ln.startswith("#")]
+    lines = [
+        ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if not ln.startswith("#")
+    ]
     names = lines[0].split(",")
-    data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]]) if len(lines) > 1 else np.empty((0, len(names)))
+    data = (
+        np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+        if len(lines) > 1
+        else np.empty((0, len(names)))
+    )
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
@@ -137,7 +150,9 @@ class ResultsFolder:
     def write_summary(self, summary: Mapping[str, Any]) -> Path:
         return write_json(self.path("summary.json"), summary)
 
-    def write_csv(self, name: str, columns: Mapping[str, Any], comments: Sequence[str] = ()) -> Path:
+    def write_csv(
+        self, name: str, columns: Mapping[str, Any], comments: Sequence[str] = ()
+    ) -> Path:
         return write_csv(self.path(name), columns, comments)
 
     def save_figure(self, fig: Any, name: str) -> Path:

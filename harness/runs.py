@@ -41,8 +41,9 @@ class RunResult:
 # ---- FMU factories (tests replace these with fakes) -------------------------------------
 
 
-def open_rotor(scn: Scenario, overrides: dict[str, Any] | None = None,
-               instance_name: str = "rotor") -> C.FmuInstance:
+def open_rotor(
+    scn: Scenario, overrides: dict[str, Any] | None = None, instance_name: str = "rotor"
+) -> C.FmuInstance:
     """Instantiate RotorFlap.fmu, set the scenario's parameters (checked against the
     modelDescription) and initial inputs, and exit initialization."""
     inst = C.FmuInstance(C.find_fmu(N.ROTOR_FMU), instance_name)
@@ -58,8 +59,9 @@ def open_rotor(scn: Scenario, overrides: dict[str, Any] | None = None,
     return inst
 
 
-def controller_parameters(scn: Scenario, omega: float | None = None,
-                          T: np.ndarray | None = None) -> dict[str, Any]:
+def controller_parameters(
+    scn: Scenario, omega: float | None = None, T: np.ndarray | None = None
+) -> dict[str, Any]:
     """MulticyclicController.fmu parameters from the scenario's [controller] section."""
     c = scn.controller
     vals: dict[str, Any] = {N.CTRL_MODE: 2 if T is not None else c.mode}
@@ -79,8 +81,13 @@ def controller_parameters(scn: Scenario, omega: float | None = None,
     return vals
 
 
-def open_controller(scn: Scenario, nb: int, start_time: float, omega: float | None = None,
-                    T: np.ndarray | None = None) -> C.FmuInstance:
+def open_controller(
+    scn: Scenario,
+    nb: int,
+    start_time: float,
+    omega: float | None = None,
+    T: np.ndarray | None = None,
+) -> C.FmuInstance:
     """Instantiate MulticyclicController.fmu at ``start_time``; with ``T`` in mode 2."""
     inst = C.FmuInstance(C.find_fmu(N.CONTROLLER_FMU), "controller", start_time=start_time)
     try:
@@ -89,8 +96,10 @@ def open_controller(scn: Scenario, nb: int, start_time: float, omega: float | No
         inst.set({k: v for k, v in vals.items() if inst.has(k) or k in explicit})
         inst.initialize()
         if inst.has(N.CTRL_NB) and int(inst.get(N.CTRL_NB)) != nb:
-            raise C.CosimError(f"MulticyclicController.fmu is built for {inst.get(N.CTRL_NB)} blades, "
-                               f"RotorFlap.fmu for {nb}")
+            raise C.CosimError(
+                f"MulticyclicController.fmu is built for {inst.get(N.CTRL_NB)} blades, "
+                f"RotorFlap.fmu for {nb}"
+            )
     except BaseException:
         inst.close()
         raise
@@ -101,8 +110,9 @@ def _rotor(scn: Scenario, overrides: dict[str, Any] | None = None) -> C.FmuInsta
     return ROTOR_FACTORY(scn, overrides)
 
 
-def _controller(scn: Scenario, nb: int, t0: float, omega: float | None = None,
-                T: np.ndarray | None = None) -> C.FmuInstance:
+def _controller(
+    scn: Scenario, nb: int, t0: float, omega: float | None = None, T: np.ndarray | None = None
+) -> C.FmuInstance:
     return CONTROLLER_FACTORY(scn, nb, t0, omega, T)
 
 
@@ -117,7 +127,9 @@ def _open_loop_command(scn: Scenario, nb: int) -> C.CommandFn | None:
     a = scn.actuator.input
     if a.amplitude_deg == 0.0:
         return None
-    return C.cosine_command(math.radians(a.amplitude_deg), a.harmonic, math.radians(a.phase_deg), nb)
+    return C.cosine_command(
+        math.radians(a.amplitude_deg), a.harmonic, math.radians(a.phase_deg), nb
+    )
 
 
 def _trim(master: C.RotorMaster, scn: Scenario) -> dict[str, Any]:
@@ -128,22 +140,28 @@ def _trim(master: C.RotorMaster, scn: Scenario) -> dict[str, Any]:
         out["trim_converged"] = bool(r.get(N.TRIM_CONVERGED))
     if r.has(N.TRIM_RESIDUAL):
         out["trim_residual"] = float(r.get(N.TRIM_RESIDUAL))
-    for lab, used, inp in (("collective_deg", N.TRIM_COLLECTIVE_USED, N.COLLECTIVE),
-                           ("lateral_cyclic_deg", N.TRIM_LATERAL_USED, N.LATERAL_CYCLIC),
-                           ("longitudinal_cyclic_deg", N.TRIM_LONGITUDINAL_USED, N.LONGITUDINAL_CYCLIC),
-                           ("flapping_1c_deg", N.TRIM_FLAPPING_1C, None),
-                           ("flapping_1s_deg", N.TRIM_FLAPPING_1S, None)):
+    for lab, used, inp in (
+        ("collective_deg", N.TRIM_COLLECTIVE_USED, N.COLLECTIVE),
+        ("lateral_cyclic_deg", N.TRIM_LATERAL_USED, N.LATERAL_CYCLIC),
+        ("longitudinal_cyclic_deg", N.TRIM_LONGITUDINAL_USED, N.LONGITUDINAL_CYCLIC),
+        ("flapping_1c_deg", N.TRIM_FLAPPING_1C, None),
+        ("flapping_1s_deg", N.TRIM_FLAPPING_1S, None),
+    ):
         nm = used if r.has(used) else inp
         if nm is not None and r.has(nm):
             out[lab] = math.degrees(float(r.get(nm)))
     return out
 
 
-def hub_harmonics(rec: dict[str, np.ndarray], nb: int, spr: int, weights: list[float]) -> dict[str, Any]:
+def hub_harmonics(
+    rec: dict[str, np.ndarray], nb: int, spr: int, weights: list[float]
+) -> dict[str, Any]:
     """Nb/rev amplitudes of the five hub loads over the last revolution, and J (eq. 39)."""
     z = C.hub_z(rec, nb, spr)
     amps = np.hypot(z[0::2], z[1::2])
-    out: dict[str, Any] = {f"{lab}_{nb}P": float(a) for lab, a in zip(N.HUB_LOAD_LABELS, amps, strict=True)}
+    out: dict[str, Any] = {
+        f"{lab}_{nb}P": float(a) for lab, a in zip(N.HUB_LOAD_LABELS, amps, strict=True)
+    }
     out["J"] = H.objective(z, weights)
     out["z"] = z.tolist()
     return out
@@ -257,16 +275,25 @@ def run_fig5_actuator(scn: Scenario) -> RunResult:
         table[f"delta_f_deg_k{factor:g}"] = np.degrees(df)
         c, s = H.harmonic(psi, df, a.harmonic)
         amp = math.hypot(c, s)
-        per.append({
-            "stiffness_factor": factor, "stiffness_Nm_per_rad": k,
-            "delta_f_hpp_deg": math.degrees(float(H.half_peak_to_peak(df))),
-            f"delta_f_{a.harmonic}P_amplitude_deg": math.degrees(amp),
-            f"delta_f_{a.harmonic}P_phase_deg": math.degrees(math.atan2(s, c)) % 360.0,
-            "amplitude_ratio": amp / math.radians(a.amplitude_deg) if a.amplitude_deg else float("nan"),
-            **info,
-        })
-    summary = {"kind": "fig5_actuator", "input": a.model_dump(), "base_stiffness_Nm_per_rad": base_k,
-               "cases": per}
+        per.append(
+            {
+                "stiffness_factor": factor,
+                "stiffness_Nm_per_rad": k,
+                "delta_f_hpp_deg": math.degrees(float(H.half_peak_to_peak(df))),
+                f"delta_f_{a.harmonic}P_amplitude_deg": math.degrees(amp),
+                f"delta_f_{a.harmonic}P_phase_deg": math.degrees(math.atan2(s, c)) % 360.0,
+                "amplitude_ratio": amp / math.radians(a.amplitude_deg)
+                if a.amplitude_deg
+                else float("nan"),
+                **info,
+            }
+        )
+    summary = {
+        "kind": "fig5_actuator",
+        "input": a.model_dump(),
+        "base_stiffness_Nm_per_rad": base_k,
+        "cases": per,
+    }
     return RunResult("fig5_actuator", summary, {"flap_deflection.csv": table})
 
 
@@ -294,13 +321,19 @@ def run_modes(scn: Scenario) -> RunResult:
         used = freqs > 0
         if frac == 1.0:
             k = np.flatnonzero(used) + 1
-            modes_table = {"mode": k.astype(float), "type": types[used].astype(float),
-                           "frequency_rad_s": freqs[used], "frequency_per_rev": freqs[used] / nominal,
-                           "frequency_Hz": freqs[used] / (2 * math.pi)}
+            modes_table = {
+                "mode": k.astype(float),
+                "type": types[used].astype(float),
+                "frequency_rad_s": freqs[used],
+                "frequency_per_rev": freqs[used] / nominal,
+                "frequency_Hz": freqs[used] / (2 * math.pi),
+            }
         nk = max(nk, int(used.sum()))
         fan_rows.append([frac, frac * nominal, *freqs.tolist()])
     if not modes_table:
-        raise C.CosimError("modes: the FMU did not initialize at the nominal rotor speed:\n" + "\n".join(notes))
+        raise C.CosimError(
+            "modes: the FMU did not initialize at the nominal rotor speed:\n" + "\n".join(notes)
+        )
     width = max(len(r) for r in fan_rows)
     fan = np.full((len(fan_rows), width), np.nan)
     for i, r in enumerate(fan_rows):
@@ -309,12 +342,22 @@ def run_modes(scn: Scenario) -> RunResult:
     for k in range(nk):
         fan_table[f"mode{k + 1}_rad_s"] = fan[:, 2 + k]
     summary = {
-        "kind": "modes", "omega_rad_s": nominal,
+        "kind": "modes",
+        "omega_rad_s": nominal,
         "modes": [
-            {"mode": int(m), "type": N.MODE_TYPE_NAMES.get(int(t), str(int(t))), "frequency_rad_s": float(f),
-             "frequency_per_rev": float(p)}
-            for m, t, f, p in zip(modes_table["mode"], modes_table["type"], modes_table["frequency_rad_s"],
-                                  modes_table["frequency_per_rev"], strict=True)
+            {
+                "mode": int(m),
+                "type": N.MODE_TYPE_NAMES.get(int(t), str(int(t))),
+                "frequency_rad_s": float(f),
+                "frequency_per_rev": float(p),
+            }
+            for m, t, f, p in zip(
+                modes_table["mode"],
+                modes_table["type"],
+                modes_table["frequency_rad_s"],
+                modes_table["frequency_per_rev"],
+                strict=True,
+            )
         ],
         "notes": notes,
     }
@@ -322,10 +365,14 @@ def run_modes(scn: Scenario) -> RunResult:
 
 
 def format_modes(summary: dict[str, Any]) -> str:
-    lines = [f"Rotating natural frequencies at Omega = {summary['omega_rad_s']:.4g} rad/s",
-             f"{'mode':>4}  {'type':<8} {'rad/s':>10} {'/rev':>7}"]
+    lines = [
+        f"Rotating natural frequencies at Omega = {summary['omega_rad_s']:.4g} rad/s",
+        f"{'mode':>4}  {'type':<8} {'rad/s':>10} {'/rev':>7}",
+    ]
     for m in summary["modes"]:
-        lines.append(f"{m['mode']:>4}  {m['type']:<8} {m['frequency_rad_s']:>10.3f} {m['frequency_per_rev']:>7.3f}")
+        lines.append(
+            f"{m['mode']:>4}  {m['type']:<8} {m['frequency_rad_s']:>10.3f} {m['frequency_per_rev']:>7.3f}"
+        )
     return "\n".join(lines)
 
 
@@ -352,8 +399,12 @@ def run_closed_loop(scn: Scenario) -> RunResult:
     try:
         m = C.RotorMaster(rotor, steps_per_rev=spr)
         m.command = None
-        summary: dict[str, Any] = {"kind": "closed_loop", "Nb": m.nb, "flap_model": m.flap_model,
-                                   "controller_source": c.source}
+        summary: dict[str, Any] = {
+            "kind": "closed_loop",
+            "Nb": m.nb,
+            "flap_model": m.flap_model,
+            "controller_source": c.source,
+        }
         summary.update(_trim(m, scn))
         s0 = m.save()
         try:
@@ -367,8 +418,13 @@ def run_closed_loop(scn: Scenario) -> RunResult:
             harmonics = list(c.harmonics)
             ident = None
             if c.source == "harness" or c.mode == 2:
-                ident = C.identify_T(m, harmonics, np.zeros(2 * len(harmonics)),
-                                     math.radians(c.perturbation_deg), c.settle_revs)
+                ident = C.identify_T(
+                    m,
+                    harmonics,
+                    np.zeros(2 * len(harmonics)),
+                    math.radians(c.perturbation_deg),
+                    c.settle_revs,
+                )
                 summary["T"] = ident.T.tolist()
             if c.source == "harness":
                 assert ident is not None
@@ -384,7 +440,9 @@ def run_closed_loop(scn: Scenario) -> RunResult:
                     for _attempt in range(4):
                         cand = C.clip_peak(theta + step, harmonics, max_amp)
                         m.restore(s0)
-                        zc = C.measure_z(m, C.harmonic_command(harmonics, cand, m.nb), c.settle_revs)
+                        zc = C.measure_z(
+                            m, C.harmonic_command(harmonics, cand, m.nb), c.settle_revs
+                        )
                         jc = H.objective(zc, c.weights)
                         if jc <= j:
                             theta, z, j = cand, zc, jc
@@ -400,21 +458,27 @@ def run_closed_loop(scn: Scenario) -> RunResult:
                 # the controller FMU in the loop, from the trimmed state; mode 2 gets the
                 # T identified above by rollback, mode 1 identifies T online itself
                 m.restore(s0)
-                controller = _controller(scn, m.nb, rotor.time, m.omega,
-                                         ident.T if ident is not None else None)
+                controller = _controller(
+                    scn, m.nb, rotor.time, m.omega, ident.T if ident is not None else None
+                )
                 mc = C.RotorMaster(rotor, controller, steps_per_rev=spr)
                 mc.run(max(c.loop_revs - scn.simulation.record_revs, 0))
                 ctrl = mc.run(scn.simulation.record_revs, record=True)
                 if controller.has(N.idx(N.CTRL_THETA, 1)):
-                    theta = np.array([float(controller.get(n)) for n in controller.array_names(N.CTRL_THETA)])
+                    theta = np.array(
+                        [float(controller.get(n)) for n in controller.array_names(N.CTRL_THETA)]
+                    )
                 else:
                     theta = np.full(2 * len(harmonics), np.nan)
                 if controller.has(N.CTRL_PHASE):
                     summary["controller_phase"] = int(controller.get(N.CTRL_PHASE))
             th = theta.reshape(-1, 2)
             summary["theta"] = {
-                f"{n}P": {"cos_deg": math.degrees(a), "sin_deg": math.degrees(b),
-                          "amplitude_deg": math.degrees(math.hypot(a, b))}
+                f"{n}P": {
+                    "cos_deg": math.degrees(a),
+                    "sin_deg": math.degrees(b),
+                    "amplitude_deg": math.degrees(math.hypot(a, b)),
+                }
                 for n, (a, b) in zip(harmonics, th, strict=True)
             }
         finally:
@@ -426,7 +490,10 @@ def run_closed_loop(scn: Scenario) -> RunResult:
         summary["J_controlled"] = hc["J"]
         summary["J_ratio"] = hc["J"] / hb["J"] if hb["J"] > 0 else float("nan")
         summary.update(_control_metrics(ctrl, ""))
-        tables = {"uncontrolled.csv": _time_table(base, m.nb), "controlled.csv": _time_table(ctrl, m.nb)}
+        tables = {
+            "uncontrolled.csv": _time_table(base, m.nb),
+            "controlled.csv": _time_table(ctrl, m.nb),
+        }
         return RunResult("closed_loop", summary, tables)
     finally:
         _close(controller, rotor)
@@ -460,7 +527,9 @@ def write_result(res: RunResult, scn: Scenario, out: Path, plots: bool = True) -
         from harness import plots as P
 
         written += P.plot_result(res, folder)
-    written.append(folder.write_summary({"scenario": scn.name, **res.summary, "provenance": provenance()}))
+    written.append(
+        folder.write_summary({"scenario": scn.name, **res.summary, "provenance": provenance()})
+    )
     return written
 
 
@@ -468,7 +537,10 @@ def provenance() -> dict[str, Any]:
     """When and with which FMU files (path, GUID) a result was made."""
     import time
 
-    out: dict[str, Any] = {"created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "fmus": {}}
+    out: dict[str, Any] = {
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "fmus": {},
+    }
     for name in (N.ROTOR_FMU, N.CONTROLLER_FMU):
         try:
             from fmpy import read_model_description

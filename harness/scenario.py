@@ -101,8 +101,8 @@ class Controller(_Section):
     #: harness; "fmu": MulticyclicController.fmu coupled in the loop (controller.mode).
     source: Literal["harness", "fmu"] = "harness"
     mode: Literal[0, 1, 2] = 1  # controller.mode of the FMU (source = "fmu")
-    weights: Annotated[list[Annotated[float, Field(ge=0.0)]], Field(min_length=5, max_length=5)] = list(
-        EQ40_WEIGHTS
+    weights: Annotated[list[Annotated[float, Field(ge=0.0)]], Field(min_length=5, max_length=5)] = (
+        list(EQ40_WEIGHTS)
     )
     harmonics: Annotated[list[Annotated[int, Field(ge=1, le=20)]], Field(min_length=1)] = [4, 5, 6]
     perturbation_deg: Annotated[float, Field(gt=0.0, le=10.0)] = 0.5
@@ -133,7 +133,13 @@ class Loads(_Section):
 class Modes(_Section):
     #: fan plot: rotor speed as fractions of the nominal rotor.omega
     omega_fractions: list[Annotated[float, Field(ge=0.0, le=2.0)]] = [
-        0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2,
+        0.0,
+        0.2,
+        0.4,
+        0.6,
+        0.8,
+        1.0,
+        1.2,
     ]
     max_harmonic: Annotated[int, Field(ge=1, le=20)] = 8
 
@@ -153,7 +159,9 @@ class Sweep(_Section):
     def _check_lists(self) -> Sweep:
         lengths = {len(v) for v in self.zip.values()}
         if len(lengths) > 1:
-            raise ValueError(f"all [sweep.zip] lists must have the same length, got {sorted(lengths)}")
+            raise ValueError(
+                f"all [sweep.zip] lists must have the same length, got {sorted(lengths)}"
+            )
         for group in (self.grid, self.zip):
             for k, v in group.items():
                 if len(v) == 0:
@@ -218,11 +226,18 @@ def _constraint_text(metadata: list[Any]) -> str | None:
         elif isinstance(m, at.Lt):
             hi, hi_op = m.lt, "<"
         elif isinstance(m, at.Interval):
-            return _constraint_text([x for x in (
-                at.Ge(m.ge) if m.ge is not None else None,
-                at.Gt(m.gt) if m.gt is not None else None,
-                at.Le(m.le) if m.le is not None else None,
-                at.Lt(m.lt) if m.lt is not None else None) if x is not None])
+            return _constraint_text(
+                [
+                    x
+                    for x in (
+                        at.Ge(m.ge) if m.ge is not None else None,
+                        at.Gt(m.gt) if m.gt is not None else None,
+                        at.Le(m.le) if m.le is not None else None,
+                        at.Lt(m.lt) if m.lt is not None else None,
+                    )
+                    if x is not None
+                ]
+            )
     if lo is None and hi is None:
         return None
     s = ""
@@ -283,7 +298,11 @@ def _model_of(ann: Any) -> type[BaseModel] | None:
 def _allowed_keys(loc: tuple[Any, ...]) -> list[str]:
     cls: Any = Scenario
     for part in loc:
-        m = _model_of(cls.model_fields[part].annotation) if part in getattr(cls, "model_fields", {}) else None
+        m = (
+            _model_of(cls.model_fields[part].annotation)
+            if part in getattr(cls, "model_fields", {})
+            else None
+        )
         if m is None:
             return []
         cls = m
@@ -298,7 +317,10 @@ def format_validation_error(err: ValidationError, source: str) -> str:
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
             allowed = _allowed_keys(tuple(loc[:-1]))
-            lines.append(f"  key '{key}': unknown key" + (f"; allowed keys: {', '.join(allowed)}" if allowed else ""))
+            lines.append(
+                f"  key '{key}': unknown key"
+                + (f"; allowed keys: {', '.join(allowed)}" if allowed else "")
+            )
             continue
         if e["type"] == "missing":
             lines.append(f"  key '{key}': required key is missing")
@@ -346,8 +368,13 @@ def parameter_table(model_description: Any) -> dict[str, ParamInfo]:
         vmax = v.max if v.max is not None else getattr(dtype, "max", None) if dtype else None
         unit = v.unit if v.unit is not None else getattr(dtype, "unit", None) if dtype else None
         out[v.name] = ParamInfo(
-            name=v.name, type=str(v.type), causality=str(v.causality),
-            variability=str(v.variability), min=num(vmin), max=num(vmax), unit=unit,
+            name=v.name,
+            type=str(v.type),
+            causality=str(v.causality),
+            variability=str(v.variability),
+            min=num(vmin),
+            max=num(vmax),
+            unit=unit,
             start=None if v.start is None else str(v.start),
         )
     return out
@@ -360,13 +387,17 @@ def check_value(info: ParamInfo, value: Any, where: str) -> Any:
     rng = _range_text(info)
     if info.type == "Real":
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(f"{where}: FMU variable '{info.name}' is Real, got {value!r}; allowed: {rng}")
+            raise ScenarioError(
+                f"{where}: FMU variable '{info.name}' is Real, got {value!r}; allowed: {rng}"
+            )
         value = float(value)
         if not math.isfinite(value):
             raise ScenarioError(f"{where}: value {value!r} is not finite; allowed: {rng}")
     elif info.type in ("Integer", "Enumeration"):
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{where}: FMU variable '{info.name}' is Integer, got {value!r}; allowed: {rng}")
+            raise ScenarioError(
+                f"{where}: FMU variable '{info.name}' is Integer, got {value!r}; allowed: {rng}"
+            )
     elif info.type == "Boolean":
         if not isinstance(value, bool):
             raise ScenarioError(f"{where}: FMU variable '{info.name}' is Boolean, got {value!r}")
@@ -376,7 +407,9 @@ def check_value(info: ParamInfo, value: Any, where: str) -> Any:
             raise ScenarioError(f"{where}: FMU variable '{info.name}' is String, got {value!r}")
         return value
     if (info.min is not None and value < info.min) or (info.max is not None and value > info.max):
-        raise ScenarioError(f"{where}: value {value!r} out of range for '{info.name}'; allowed: {rng}")
+        raise ScenarioError(
+            f"{where}: value {value!r} out of range for '{info.name}'; allowed: {rng}"
+        )
     return value
 
 
@@ -411,9 +444,12 @@ def rotor_parameters(scn: Scenario) -> dict[str, tuple[Any, str]]:
     if N.SOLVER_STEPS_PER_REV not in p:
         p[N.SOLVER_STEPS_PER_REV] = (scn.simulation.steps_per_rev, "simulation.steps_per_rev")
     for attr, name in (
-        ("midspan", N.FLAP_MIDSPAN), ("span_length", N.FLAP_SPAN_LENGTH),
-        ("chord_ratio", N.FLAP_CHORD_RATIO), ("overhang", N.FLAP_OVERHANG),
-        ("first_moment", N.FLAP_FIRST_MOMENT), ("inertia", N.FLAP_INERTIA),
+        ("midspan", N.FLAP_MIDSPAN),
+        ("span_length", N.FLAP_SPAN_LENGTH),
+        ("chord_ratio", N.FLAP_CHORD_RATIO),
+        ("overhang", N.FLAP_OVERHANG),
+        ("first_moment", N.FLAP_FIRST_MOMENT),
+        ("inertia", N.FLAP_INERTIA),
     ):
         v = getattr(f, attr)
         if v is not None:
@@ -453,7 +489,9 @@ def check_against_model(scn: Scenario, table: dict[str, ParamInfo], source: str)
         if info is None:
             raise ScenarioError(f"{where}: RotorFlap.fmu has no variable '{name}'")
         if info.causality not in SETTABLE:
-            raise ScenarioError(f"{where}: '{name}' has causality {info.causality}; only parameters can be set")
+            raise ScenarioError(
+                f"{where}: '{name}' has causality {info.causality}; only parameters can be set"
+            )
         val = check_value(info, val, where)
         if info.type == "String" and name.endswith("File") and val and not Path(val).is_absolute():
             # data files named in a scenario are relative to the scenario file
@@ -469,7 +507,9 @@ def check_against_model(scn: Scenario, table: dict[str, ParamInfo], source: str)
                 if _scenario_path(k) is None:
                     info = table.get(k)
                     if info is None:
-                        raise ScenarioError(f"{source}: key 'sweep.{group}.{k}': RotorFlap.fmu has no variable '{k}'")
+                        raise ScenarioError(
+                            f"{source}: key 'sweep.{group}.{k}': RotorFlap.fmu has no variable '{k}'"
+                        )
                     for v in values:
                         check_value(info, v, f"{source}: key 'sweep.{group}.{k}'")
     return out
@@ -482,7 +522,9 @@ def check_against_model(scn: Scenario, table: dict[str, ParamInfo], source: str)
 def _scenario_path(key: str) -> tuple[str, str] | None:
     """``"flight.advance_ratio"`` -> ("flight", "advance_ratio") if it is a scenario field."""
     sec, _, field = key.partition(".")
-    model = _model_of(Scenario.model_fields[sec].annotation) if sec in Scenario.model_fields else None
+    model = (
+        _model_of(Scenario.model_fields[sec].annotation) if sec in Scenario.model_fields else None
+    )
     if model is None or sec in ("scenario", "sweep"):
         return None
     if field in model.model_fields:
@@ -497,8 +539,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
         raise ScenarioError(format_validation_error(e, source)) from None
 
 
-def load_scenario(path: str | Path, model_description: Any | None = None,
-                  table: dict[str, ParamInfo] | None = None) -> Scenario:
+def load_scenario(
+    path: str | Path,
+    model_description: Any | None = None,
+    table: dict[str, ParamInfo] | None = None,
+) -> Scenario:
     """Read and validate a scenario file.
 
     With ``model_description`` (fmpy) or ``table``, the FMU parameter overrides are checked

@@ -64,10 +64,18 @@ def _value_text(t: str, v: Any) -> str:
     return str(v)
 
 
-def _component(name: str, source: str, md_vars: dict[str, Any], connectors: list[tuple[str, str]],
-               params: dict[str, Any], step_hint: float | None) -> str:
-    out = [f'      <ssd:Component name={_q(name)} type="application/x-fmu-sharedlibrary" source={_q(source)}>',
-           "        <ssd:Connectors>"]
+def _component(
+    name: str,
+    source: str,
+    md_vars: dict[str, Any],
+    connectors: list[tuple[str, str]],
+    params: dict[str, Any],
+    step_hint: float | None,
+) -> str:
+    out = [
+        f'      <ssd:Component name={_q(name)} type="application/x-fmu-sharedlibrary" source={_q(source)}>',
+        "        <ssd:Connectors>",
+    ]
     seen = set()
     for cname, kind in connectors:
         if cname in seen:
@@ -76,30 +84,48 @@ def _component(name: str, source: str, md_vars: dict[str, Any], connectors: list
         t = _type_of(md_vars, cname)
         unit = getattr(md_vars[cname], "unit", None)
         attrs = f" unit={_q(unit)}" if (unit and t == "Real") else ""
-        out.append(f"          <ssd:Connector name={_q(cname)} kind={_q(kind)}><ssc:{t}{attrs}/></ssd:Connector>")
+        out.append(
+            f"          <ssd:Connector name={_q(cname)} kind={_q(kind)}><ssc:{t}{attrs}/></ssd:Connector>"
+        )
     out.append("        </ssd:Connectors>")
     if params:
-        out += ["        <ssd:ParameterBindings>",
-                "          <ssd:ParameterBinding>",
-                "            <ssd:ParameterValues>",
-                f'              <ssv:ParameterSet version="1.0" name={_q(name + "-parameters")}>',
-                "                <ssv:Parameters>"]
+        out += [
+            "        <ssd:ParameterBindings>",
+            "          <ssd:ParameterBinding>",
+            "            <ssd:ParameterValues>",
+            f'              <ssv:ParameterSet version="1.0" name={_q(name + "-parameters")}>',
+            "                <ssv:Parameters>",
+        ]
         for pname, val in params.items():
             t = _type_of(md_vars, pname)
-            out.append(f"                  <ssv:Parameter name={_q(pname)}><ssv:{t} value={_q(_value_text(t, val))}/></ssv:Parameter>")
-        out += ["                </ssv:Parameters>", "              </ssv:ParameterSet>",
-                "            </ssd:ParameterValues>", "          </ssd:ParameterBinding>",
-                "        </ssd:ParameterBindings>"]
+            out.append(
+                f"                  <ssv:Parameter name={_q(pname)}><ssv:{t} value={_q(_value_text(t, val))}/></ssv:Parameter>"
+            )
+        out += [
+            "                </ssv:Parameters>",
+            "              </ssv:ParameterSet>",
+            "            </ssd:ParameterValues>",
+            "          </ssd:ParameterBinding>",
+            "        </ssd:ParameterBindings>",
+        ]
     if step_hint:
-        out += ['        <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">',
-                f"          <osp:StepSizeHint value={_q(repr(step_hint))}/>",
-                "        </ssc:Annotation></ssd:Annotations>"]
+        out += [
+            '        <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">',
+            f"          <osp:StepSizeHint value={_q(repr(step_hint))}/>",
+            "        </ssc:Annotation></ssd:Annotations>",
+        ]
     out.append("      </ssd:Component>")
     return "\n".join(out)
 
 
-def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float, stop_time: float,
-              omega: float | None = None) -> str:
+def build_ssd(
+    scn: Scenario,
+    rotor_md: Any,
+    controller_md: Any,
+    step_size: float,
+    stop_time: float,
+    omega: float | None = None,
+) -> str:
     """SystemStructure.ssd text for a scenario (FMU model descriptions from fmpy)."""
     rvars = {v.name: v for v in rotor_md.modelVariables}
     cvars = {v.name: v for v in controller_md.modelVariables}
@@ -109,7 +135,9 @@ def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float
             rparams[k] = v
     rparams = {k: v for k, v in rparams.items() if not (isinstance(v, str) and v == "")}
     nb = 1
-    while N.idx(N.ACTUATOR_INPUT, nb + 1) in rvars or N.idx(N.FLAP_DEFLECTION_INPUT, nb + 1) in rvars:
+    while (
+        N.idx(N.ACTUATOR_INPUT, nb + 1) in rvars or N.idx(N.FLAP_DEFLECTION_INPUT, nb + 1) in rvars
+    ):
         nb += 1
     flap_model = int(rparams.get(N.FLAP_MODEL, 1))
     conns: list[tuple[str, str, str, str]] = []
@@ -122,12 +150,16 @@ def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float
     from harness.runs import controller_parameters
 
     explicit = {N.CTRL_MODE, *scn.controller.parameters}
-    cparams = {k: v for k, v in controller_parameters(scn, omega).items() if k in cvars or k in explicit}
+    cparams = {
+        k: v for k, v in controller_parameters(scn, omega).items() if k in cvars or k in explicit
+    }
     missing = [k for k in cparams if k not in cvars]
     if missing:
         raise KeyError(f"MulticyclicController.fmu has no variable(s) {missing}")
 
-    def connectors(comp: str, md_vars: dict[str, Any], params: dict[str, Any]) -> list[tuple[str, str]]:
+    def connectors(
+        comp: str, md_vars: dict[str, Any], params: dict[str, Any]
+    ) -> list[tuple[str, str]]:
         cs: list[tuple[str, str]] = []
         for se, sc, ee, ec in conns:
             if se == comp:
@@ -146,18 +178,33 @@ def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float
         + f' version="1.0" name={_q(scn.name)}>',
         f'  <ssd:System name="RotorFlapSystem" description={_q("RotorFlap.fmu with MulticyclicController.fmu, scenario " + scn.name)}>',
         "    <ssd:Elements>",
-        _component("rotor", f"resources/{N.ROTOR_FMU}.fmu", rvars, connectors("rotor", rvars, rparams), rparams, None),
-        _component("controller", f"resources/{N.CONTROLLER_FMU}.fmu", cvars,
-                   connectors("controller", cvars, cparams), cparams, None),
+        _component(
+            "rotor",
+            f"resources/{N.ROTOR_FMU}.fmu",
+            rvars,
+            connectors("rotor", rvars, rparams),
+            rparams,
+            None,
+        ),
+        _component(
+            "controller",
+            f"resources/{N.CONTROLLER_FMU}.fmu",
+            cvars,
+            connectors("controller", cvars, cparams),
+            cparams,
+            None,
+        ),
         "    </ssd:Elements>",
         "    <ssd:Connections>",
     ]
     for se, sc, ee, ec in conns:
-        lines.append(f"      <ssd:Connection startElement={_q(se)} startConnector={_q(sc)} endElement={_q(ee)} endConnector={_q(ec)}/>")
+        lines.append(
+            f"      <ssd:Connection startElement={_q(se)} startConnector={_q(sc)} endElement={_q(ee)} endConnector={_q(ec)}/>"
+        )
     lines += [
         "    </ssd:Connections>",
         "  </ssd:System>",
-        f"  <ssd:DefaultExperiment startTime=\"0.0\" stopTime={_q(repr(stop_time))}>",
+        f'  <ssd:DefaultExperiment startTime="0.0" stopTime={_q(repr(stop_time))}>',
         '    <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">',
         f"      <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize={_q(repr(step_size))}/></osp:Algorithm>",
         "    </ssc:Annotation></ssd:Annotations>",
@@ -168,8 +215,12 @@ def build_ssd(scn: Scenario, rotor_md: Any, controller_md: Any, step_size: float
     return "\n".join(lines)
 
 
-def export_ssp(scn: Scenario, out_file: str | Path, rotor_fmu: str | Path | None = None,
-               controller_fmu: str | Path | None = None) -> Path:
+def export_ssp(
+    scn: Scenario,
+    out_file: str | Path,
+    rotor_fmu: str | Path | None = None,
+    controller_fmu: str | Path | None = None,
+) -> Path:
     """Write the ``.ssp`` archive atomically; returns its path."""
     from fmpy import read_model_description
 

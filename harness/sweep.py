@@ -30,7 +30,9 @@ from harness import results as R
 PointFn = Callable[[dict[str, Any]], dict[str, Any]]
 
 
-def expand_points(grid: Mapping[str, Sequence[Any]], zipped: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
+def expand_points(
+    grid: Mapping[str, Sequence[Any]], zipped: Mapping[str, Sequence[Any]]
+) -> list[dict[str, Any]]:
     keys = list(grid)
     combos = list(itertools.product(*(grid[k] for k in keys))) if keys else [()]
     zkeys = list(zipped)
@@ -91,18 +93,37 @@ def _call(fn: PointFn, point: dict[str, Any]) -> dict[str, Any]:
     try:
         return {"status": "ok", "result": fn(point), "elapsed_s": time.perf_counter() - t0}
     except Exception as e:  # noqa: BLE001 - reported per point
-        return {"status": "error", "error": f"{type(e).__name__}: {e}", "elapsed_s": time.perf_counter() - t0}
+        return {
+            "status": "error",
+            "error": f"{type(e).__name__}: {e}",
+            "elapsed_s": time.perf_counter() - t0,
+        }
 
 
 def _progress(total: int, initial: int, enabled: bool) -> Any:
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, disable=not enabled, unit="pt", desc="sweep", dynamic_ncols=True)
+    return tqdm(
+        total=total,
+        initial=initial,
+        disable=not enabled,
+        unit="pt",
+        desc="sweep",
+        dynamic_ncols=True,
+    )
 
 
-def run_points(points: Sequence[dict[str, Any]], fn: PointFn, out: str | Path, *, context: Any = "",
-               scheduler: str | None = None, workers: int | None = None, progress: bool = True,
-               retry_failed: bool = False) -> list[dict[str, Any]]:
+def run_points(
+    points: Sequence[dict[str, Any]],
+    fn: PointFn,
+    out: str | Path,
+    *,
+    context: Any = "",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    retry_failed: bool = False,
+) -> list[dict[str, Any]]:
     """Run every point not finished yet; return the records of all points in input order."""
     out = Path(out)
     (out / "points").mkdir(parents=True, exist_ok=True)
@@ -132,13 +153,17 @@ def run_points(points: Sequence[dict[str, Any]], fn: PointFn, out: str | Path, *
             cluster = None
             if scheduler is None:
                 n = workers or os.cpu_count() or 1
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+                cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+                )
                 client = Client(cluster)
             else:
                 client = Client(scheduler)
             try:
-                futs = {client.submit(_call, fn, p, key=f"point-{h}", pure=False): (h, p) for h, p in todo}
+                futs = {
+                    client.submit(_call, fn, p, key=f"point-{h}", pure=False): (h, p)
+                    for h, p in todo
+                }
                 for fut in as_completed(futs):
                     h, p = futs[fut]
                     try:
@@ -189,8 +214,15 @@ class ScenarioPoint:
         return flatten(res.summary)
 
 
-def run_sweep(scn: Any, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
-              progress: bool = True, plots: bool = True) -> dict[str, Any]:
+def run_sweep(
+    scn: Any,
+    out: str | Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    plots: bool = True,
+) -> dict[str, Any]:
     """Run a ``kind = "sweep"`` scenario into the results folder ``out``."""
     from harness.scenario import scenario_source, to_toml
 
@@ -205,7 +237,9 @@ def run_sweep(scn: Any, out: str | Path, *, scheduler: str | None = None, worker
     folder.write_scenario(to_toml(scn))
     # the hash covers everything that changes a point's physics, not the [output] choices
     context = {k: v for k, v in data.items() if k != "output"}
-    recs = run_points(points, fn, out, context=context, scheduler=scheduler, workers=workers, progress=progress)
+    recs = run_points(
+        points, fn, out, context=context, scheduler=scheduler, workers=workers, progress=progress
+    )
     rows = []
     for rec in recs:
         row = {**rec["point"], "status": rec["status"], "hash": rec["hash"]}
@@ -221,8 +255,16 @@ def run_sweep(scn: Any, out: str | Path, *, scheduler: str | None = None, worker
 
         written = P.plot_sweep(rows, sw.figure, folder)
     n_ok = sum(r["status"] == "ok" for r in rows)
-    summary = {"scenario": scn.name, "kind": "sweep", "point_kind": sw.point_kind, "points": len(rows),
-               "ok": n_ok, "failed": len(rows) - n_ok, "rows": rows, "figures": [p.name for p in written]}
+    summary = {
+        "scenario": scn.name,
+        "kind": "sweep",
+        "point_kind": sw.point_kind,
+        "points": len(rows),
+        "ok": n_ok,
+        "failed": len(rows) - n_ok,
+        "rows": rows,
+        "figures": [p.name for p in written],
+    }
     folder.write_summary(summary)
     return summary
 
@@ -235,5 +277,8 @@ def write_rows_csv(path: Path, rows: Iterable[Mapping[str, Any]]) -> Path:
         for k, v in r.items():
             if k not in cols and isinstance(v, bool | int | float) and not isinstance(v, str):
                 cols.append(k)
-    data = {c: np.array([float(r.get(c, np.nan)) if r.get(c) is not None else np.nan for r in rows]) for c in cols}
+    data = {
+        c: np.array([float(r.get(c, np.nan)) if r.get(c) is not None else np.nan for r in rows])
+        for c in cols
+    }
     return R.write_csv(path, data)

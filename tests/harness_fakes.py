@@ -27,8 +27,13 @@ NB = 5
 
 
 class FakeRotor:
-    def __init__(self, params: dict[str, Any] | None = None, tau: float | None = None, nb: int = NB,
-                 baseline: dict[str, tuple[float, float]] | None = None) -> None:
+    def __init__(
+        self,
+        params: dict[str, Any] | None = None,
+        tau: float | None = None,
+        nb: int = NB,
+        baseline: dict[str, tuple[float, float]] | None = None,
+    ) -> None:
         p = {N.OMEGA: 40.0, N.RADIUS: 5.0, N.FLAP_MODEL: 1, N.ACTUATOR_STIFFNESS: 100.0}
         p.update(params or {})
         self.p = p
@@ -37,22 +42,46 @@ class FakeRotor:
         self.tau = tau if tau is not None else 0.4 / float(p[N.ACTUATOR_STIFFNESS])
         self.kz, self.kx, self.km = 2000.0, 800.0, 600.0
         # baseline 5/rev (cos, sin) amplitudes per load label
-        self.baseline = baseline or {"Fx": (30.0, -10.0), "Fy": (15.0, 25.0), "Fz": (400.0, -250.0),
-                                     "Mx": (60.0, 40.0), "My": (-50.0, 70.0)}
+        self.baseline = baseline or {
+            "Fx": (30.0, -10.0),
+            "Fy": (15.0, 25.0),
+            "Fz": (400.0, -250.0),
+            "Mx": (60.0, 40.0),
+            "My": (-50.0, 70.0),
+        }
         self.time = 0.0
         self.x = np.zeros(self.nb)
         self.u = np.zeros(self.nb)
         self.steps = 0
         self.closed = False
-        names = [N.NB, N.OMEGA, N.RADIUS, N.FLAP_MODEL, N.AZIMUTH, N.ACTUATOR_STIFFNESS,
-                 N.TRIM_CONVERGED, N.THRUST]
-        names += [N.idx(N.HUB_FORCE, i) for i in (1, 2, 3)] + [N.idx(N.HUB_MOMENT, i) for i in (1, 2, 3)]
+        names = [
+            N.NB,
+            N.OMEGA,
+            N.RADIUS,
+            N.FLAP_MODEL,
+            N.AZIMUTH,
+            N.ACTUATOR_STIFFNESS,
+            N.TRIM_CONVERGED,
+            N.THRUST,
+        ]
+        names += [N.idx(N.HUB_FORCE, i) for i in (1, 2, 3)] + [
+            N.idx(N.HUB_MOMENT, i) for i in (1, 2, 3)
+        ]
         for i in range(1, self.nb + 1):
-            names += [N.idx(N.ACTUATOR_INPUT, i), N.idx(N.FLAP_DEFLECTION_INPUT, i),
-                      N.idx(N.FLAP_DEFLECTION, i), N.idx(N.ACTUATOR_POWER, i), N.idx(N.FLAP_HINGE_MOMENT, i)]
+            names += [
+                N.idx(N.ACTUATOR_INPUT, i),
+                N.idx(N.FLAP_DEFLECTION_INPUT, i),
+                N.idx(N.FLAP_DEFLECTION, i),
+                N.idx(N.ACTUATOR_POWER, i),
+                N.idx(N.FLAP_HINGE_MOMENT, i),
+            ]
         for g in (1, 2, 3):
-            names += [N.idx(N.GAUGE_RADIUS, g), N.idx(N.LOADS_FLAP_MOMENT, g),
-                      N.idx(N.LOADS_CHORD_MOMENT, g), N.idx(N.LOADS_TORSION_MOMENT, g)]
+            names += [
+                N.idx(N.GAUGE_RADIUS, g),
+                N.idx(N.LOADS_FLAP_MOMENT, g),
+                N.idx(N.LOADS_CHORD_MOMENT, g),
+                N.idx(N.LOADS_TORSION_MOMENT, g),
+            ]
         for k in (1, 2, 3, 4):
             names += [N.idx(N.NATURAL_FREQUENCY, k), N.idx(N.MODE_TYPE, k)]
         self.names = names
@@ -124,13 +153,17 @@ class FakeRotor:
         if base_name == N.GAUGE_RADIUS:
             return 0.25 * i  # r/R
         if base_name in (N.LOADS_FLAP_MOMENT, N.LOADS_CHORD_MOMENT, N.LOADS_TORSION_MOMENT):
-            scale = {N.LOADS_FLAP_MOMENT: 100.0, N.LOADS_CHORD_MOMENT: 50.0, N.LOADS_TORSION_MOMENT: 10.0}[base_name]
+            scale = {
+                N.LOADS_FLAP_MOMENT: 100.0,
+                N.LOADS_CHORD_MOMENT: 50.0,
+                N.LOADS_TORSION_MOMENT: 10.0,
+            }[base_name]
             # half peak-to-peak = scale * (4 - i) exactly: a pure 1/rev cosine
             return scale * (4 - i) * math.cos(psi)
         if base_name == N.NATURAL_FREQUENCY:
             w0 = [0.0, 10.0, 80.0, 300.0][i - 1]
             c = [1.0, 0.2, 5.0, 1.0][i - 1]
-            return math.sqrt(w0 * w0 + c * self.omega ** 2)
+            return math.sqrt(w0 * w0 + c * self.omega**2)
         if base_name == N.MODE_TYPE:
             return [1, 2, 1, 3][i - 1]
         raise KeyError(name)
@@ -212,8 +245,16 @@ def fake_rotor_fmu(path: Any, nb: int = NB) -> Any:
 
     vr = iter(range(1, 10000))
 
-    def sv(name: str, caus: str, var: str, typ: str = "Real", start: str | None = None,
-           lo: float | None = None, hi: float | None = None, unit: str | None = None) -> str:
+    def sv(
+        name: str,
+        caus: str,
+        var: str,
+        typ: str = "Real",
+        start: str | None = None,
+        lo: float | None = None,
+        hi: float | None = None,
+        unit: str | None = None,
+    ) -> str:
         attrs = ""
         if unit:
             attrs += f' unit="{unit}"'
@@ -223,31 +264,52 @@ def fake_rotor_fmu(path: Any, nb: int = NB) -> Any:
             attrs += f' max="{hi}"'
         if start is not None:
             attrs += f' start="{start}"'
-        return (f'<ScalarVariable name="{name}" valueReference="{next(vr)}" causality="{caus}" '
-                f'variability="{var}"><{typ}{attrs}/></ScalarVariable>')
+        return (
+            f'<ScalarVariable name="{name}" valueReference="{next(vr)}" causality="{caus}" '
+            f'variability="{var}"><{typ}{attrs}/></ScalarVariable>'
+        )
 
     vs = [sv(N.NB, "output", "constant", "Integer", str(nb))]
-    for n, lo, hi, st in ((N.RADIUS, 0.1, 50, 5.1816), (N.CHORD, 0.01, 5, 0.25), (N.OMEGA, 1, 200, 41.05),
-                          (N.TWIST, -1, 1, -0.17), (N.FLAP_MIDSPAN, 0.3, 0.95, 0.83), (N.FLAP_SPAN_LENGTH, 0, 5, 0.91),
-                          (N.FLAP_CHORD_RATIO, 0, 0.6, 0.35), (N.FLAP_OVERHANG, 0, 0.5, 0.1),
-                          (N.ACTUATOR_STIFFNESS, 0, 1e6, 110.5), (N.ACTUATOR_DAMPING, 0, 1e4, 0.0068),
-                          (N.TRIM_TARGET_CT_SIGMA, 0, 0.2, 0.075)):
+    for n, lo, hi, st in (
+        (N.RADIUS, 0.1, 50, 5.1816),
+        (N.CHORD, 0.01, 5, 0.25),
+        (N.OMEGA, 1, 200, 41.05),
+        (N.TWIST, -1, 1, -0.17),
+        (N.FLAP_MIDSPAN, 0.3, 0.95, 0.83),
+        (N.FLAP_SPAN_LENGTH, 0, 5, 0.91),
+        (N.FLAP_CHORD_RATIO, 0, 0.6, 0.35),
+        (N.FLAP_OVERHANG, 0, 0.5, 0.1),
+        (N.ACTUATOR_STIFFNESS, 0, 1e6, 110.5),
+        (N.ACTUATOR_DAMPING, 0, 1e4, 0.0068),
+        (N.TRIM_TARGET_CT_SIGMA, 0, 0.2, 0.075),
+    ):
         vs.append(sv(n, "parameter", "fixed", "Real", str(st), lo, hi))
     vs.append(sv(N.FLAP_MODEL, "parameter", "fixed", "Integer", "1", 1, 3))
     vs.append(sv(N.TRIM_MODE, "parameter", "fixed", "Integer", "1", 0, 1))
     vs.append(sv(N.BLADE_PROPERTIES_FILE, "parameter", "fixed", "String", ""))
-    for n in (N.ADVANCE_RATIO, N.SHAFT_ANGLE, N.COLLECTIVE, N.LATERAL_CYCLIC, N.LONGITUDINAL_CYCLIC):
+    for n in (
+        N.ADVANCE_RATIO,
+        N.SHAFT_ANGLE,
+        N.COLLECTIVE,
+        N.LATERAL_CYCLIC,
+        N.LONGITUDINAL_CYCLIC,
+    ):
         vs.append(sv(n, "input", "continuous", "Real", "0"))
     for i in range(1, nb + 1):
         vs.append(sv(N.idx(N.ACTUATOR_INPUT, i), "input", "continuous", "Real", "0", unit="rad"))
-        vs.append(sv(N.idx(N.FLAP_DEFLECTION_INPUT, i), "input", "continuous", "Real", "0", unit="rad"))
+        vs.append(
+            sv(N.idx(N.FLAP_DEFLECTION_INPUT, i), "input", "continuous", "Real", "0", unit="rad")
+        )
     for n in (*N.HUB_LOADS, N.idx(N.HUB_MOMENT, 3), N.AZIMUTH):
         vs.append(sv(n, "output", "continuous"))
-    xml = ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="2.0" modelName="RotorFlap" '
-           'guid="{00000000-0000-0000-0000-000000000001}" variableNamingConvention="structured">'
-           '<CoSimulation modelIdentifier="RotorFlap" canGetAndSetFMUstate="true"/>'
-           '<UnitDefinitions><Unit name="rad"><BaseUnit rad="1"/></Unit></UnitDefinitions><ModelVariables>'
-           + "".join(vs) + "</ModelVariables><ModelStructure/></fmiModelDescription>")
+    xml = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="2.0" modelName="RotorFlap" '
+        'guid="{00000000-0000-0000-0000-000000000001}" variableNamingConvention="structured">'
+        '<CoSimulation modelIdentifier="RotorFlap" canGetAndSetFMUstate="true"/>'
+        '<UnitDefinitions><Unit name="rad"><BaseUnit rad="1"/></Unit></UnitDefinitions><ModelVariables>'
+        + "".join(vs)
+        + "</ModelVariables><ModelStructure/></fmiModelDescription>"
+    )
     with zipfile.ZipFile(path, "w") as z:
         z.writestr("modelDescription.xml", xml)
     return path

@@ -20,13 +20,17 @@ SCENARIOS = REPO / "scenarios"
 @pytest.fixture
 def fake(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(runs, "ROTOR_FACTORY", fake_factory())
-    monkeypatch.setattr(runs, "DEFAULT_LOOKUP", lambda scn, name: {N.OMEGA: 40.0, N.ACTUATOR_STIFFNESS: 100.0}[name])
+    monkeypatch.setattr(
+        runs, "DEFAULT_LOOKUP", lambda scn, name: {N.OMEGA: 40.0, N.ACTUATOR_STIFFNESS: 100.0}[name]
+    )
 
 
 def _small(tmp_path: Path, name: str) -> Path:
     """A shipped scenario with fewer trim revolutions and a coarser step (test speed)."""
     text = (SCENARIOS / f"{name}.toml").read_text()
-    text = text.replace("trim_revs = 20", "trim_revs = 2").replace("steps_per_rev = 180", "steps_per_rev = 60")
+    text = text.replace("trim_revs = 20", "trim_revs = 2").replace(
+        "steps_per_rev = 180", "steps_per_rev = 60"
+    )
     p = tmp_path / f"{name}.toml"
     p.write_text(text)
     return p
@@ -56,8 +60,13 @@ def test_run_trim_loads_writes_results_folder(tmp_path: Path, fake: None) -> Non
     out = tmp_path / "res"
     assert cli.main(["run", str(_small(tmp_path, "mdart_baseline")), "--out", str(out)]) == 0
     names = {p.name for p in out.iterdir()}
-    assert {"scenario.toml", "summary.json", "time_history.csv", "spanwise_moments.csv",
-            "fig3_spanwise_moments.png"} <= names
+    assert {
+        "scenario.toml",
+        "summary.json",
+        "time_history.csv",
+        "spanwise_moments.csv",
+        "fig3_spanwise_moments.png",
+    } <= names
     assert not any(n.startswith(".tmp-") for n in names)
     s = json.loads((out / "summary.json").read_text())
     assert s["scenario"] == "mdart_baseline" and s["trim_converged"] is True
@@ -74,20 +83,30 @@ def test_run_trim_loads_writes_results_folder(tmp_path: Path, fake: None) -> Non
 
 def test_run_fig5(tmp_path: Path, fake: None) -> None:
     out = tmp_path / "f5"
-    assert cli.main(["run", str(_small(tmp_path, "fig5_actuator_stiffness")), "--out", str(out)]) == 0
+    assert (
+        cli.main(["run", str(_small(tmp_path, "fig5_actuator_stiffness")), "--out", str(out)]) == 0
+    )
     s = json.loads((out / "summary.json").read_text())
     assert [c["stiffness_factor"] for c in s["cases"]] == [0.1, 1.0, 10.0]
     # the fake's flap lag shrinks with stiffness: the stiffer actuator follows the input closer
     ratios = [c["amplitude_ratio"] for c in s["cases"]]
     assert ratios[0] < ratios[1] < ratios[2] <= 1.0
     t = read_csv(out / "flap_deflection.csv")
-    assert set(t) == {"psi_deg", "delta_a_deg", "delta_f_deg_k0.1", "delta_f_deg_k1", "delta_f_deg_k10"}
+    assert set(t) == {
+        "psi_deg",
+        "delta_a_deg",
+        "delta_f_deg_k0.1",
+        "delta_f_deg_k1",
+        "delta_f_deg_k10",
+    }
     assert max(t["delta_a_deg"]) == pytest.approx(2.0, rel=1e-3)
     assert (out / "fig5_flap_deflection.png").stat().st_size > 1000
 
 
 def test_modes_prints_table(tmp_path: Path, fake: None, capsys: pytest.CaptureFixture[str]) -> None:
-    assert cli.main(["modes", str(SCENARIOS / "modes_mdart.toml"), "--out", str(tmp_path / "m")]) == 0
+    assert (
+        cli.main(["modes", str(SCENARIOS / "modes_mdart.toml"), "--out", str(tmp_path / "m")]) == 0
+    )
     out = capsys.readouterr().out
     assert "/rev" in out and "torsion" in out
     fan = read_csv(tmp_path / "m" / "fan.csv")
@@ -97,9 +116,13 @@ def test_modes_prints_table(tmp_path: Path, fake: None, capsys: pytest.CaptureFi
 
 def test_sweep_cli_serial(tmp_path: Path, fake: None) -> None:
     text = (SCENARIOS / "fig6_flap_location.toml").read_text()
-    text = text.replace('"flap.midspan" = [0.60, 0.65, 0.70, 0.75, 0.78, 0.80, 0.83, 0.85, 0.90]',
-                        '"flap.midspan" = [0.70, 0.80]')
-    text = text.replace("trim_revs = 20", "trim_revs = 1").replace("settle_revs = 6", "settle_revs = 2")
+    text = text.replace(
+        '"flap.midspan" = [0.60, 0.65, 0.70, 0.75, 0.78, 0.80, 0.83, 0.85, 0.90]',
+        '"flap.midspan" = [0.70, 0.80]',
+    )
+    text = text.replace("trim_revs = 20", "trim_revs = 1").replace(
+        "settle_revs = 6", "settle_revs = 2"
+    )
     text = text.replace("iterations = 2", "iterations = 2\nmax_amplitude_deg = 30.0")
     text = text.replace("steps_per_rev = 180", "steps_per_rev = 40")
     scn = tmp_path / "small.toml"
@@ -127,11 +150,14 @@ def test_export_ssp_cli(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
 
     rotor = fake_rotor_fmu(tmp_path / "RotorFlap.fmu")
     ctrl = tmp_path / "MulticyclicController.fmu"
+
     # a controller modelDescription with the contract names
     def sv(i: int, n: str, c: str, v: str, t: str) -> str:
         start = "" if c == "output" else ' start="0"'
-        return (f'<ScalarVariable name="{n}" valueReference="{i}" causality="{c}" variability="{v}">'
-                f"<{t}{start}/></ScalarVariable>")
+        return (
+            f'<ScalarVariable name="{n}" valueReference="{i}" causality="{c}" variability="{v}">'
+            f"<{t}{start}/></ScalarVariable>"
+        )
 
     vs = "".join(
         sv(i, n, c, v, t)
@@ -141,15 +167,24 @@ def test_export_ssp_cli(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
             + [(f"hub.force[{k}]", "input", "continuous", "Real") for k in (1, 2, 3)]
             + [(f"hub.moment[{k}]", "input", "continuous", "Real") for k in (1, 2)]
             + [("rotor.azimuth", "input", "continuous", "Real")]
-            + [(f"control.output[{k}]", "output", "continuous", "Real") for k in range(1, 6)], start=1))
+            + [(f"control.output[{k}]", "output", "continuous", "Real") for k in range(1, 6)],
+            start=1,
+        )
+    )
     with zipfile.ZipFile(ctrl, "w") as z:
-        z.writestr("modelDescription.xml",
-                   '<?xml version="1.0"?><fmiModelDescription fmiVersion="2.0" modelName="MulticyclicController" '
-                   'guid="{1}"><CoSimulation modelIdentifier="MulticyclicController"/><ModelVariables>'
-                   + vs + "</ModelVariables><ModelStructure/></fmiModelDescription>")
+        z.writestr(
+            "modelDescription.xml",
+            '<?xml version="1.0"?><fmiModelDescription fmiVersion="2.0" modelName="MulticyclicController" '
+            'guid="{1}"><CoSimulation modelIdentifier="MulticyclicController"/><ModelVariables>'
+            + vs
+            + "</ModelVariables><ModelStructure/></fmiModelDescription>",
+        )
     monkeypatch.setattr(cosim, "find_fmu", lambda name: rotor if name == N.ROTOR_FMU else ctrl)
     out = tmp_path / "x.ssp"
-    assert cli.main(["export-ssp", str(SCENARIOS / "fig5_actuator_stiffness.toml"), "--out", str(out)]) == 0
+    assert (
+        cli.main(["export-ssp", str(SCENARIOS / "fig5_actuator_stiffness.toml"), "--out", str(out)])
+        == 0
+    )
     with zipfile.ZipFile(out) as z:
         ssd = z.read("SystemStructure.ssd").decode()
     assert 'startConnector="control.output[5]"' in ssd and 'endConnector="actuator.input[5]"' in ssd

@@ -99,7 +99,9 @@ def test_rollback_restores_state_and_T_matches_fresh_runs() -> None:
     for j in range(6):
         th = np.zeros(6)
         th[j] = math.radians(0.5)
-        np.testing.assert_allclose(ident.T[:, j], (fresh(th) - z0) / math.radians(0.5), rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(
+            ident.T[:, j], (fresh(th) - z0) / math.radians(0.5), rtol=1e-9, atol=1e-6
+        )
 
 
 def test_rotor_filtering_structure_of_T() -> None:
@@ -110,15 +112,26 @@ def test_rotor_filtering_structure_of_T() -> None:
     fz_rows = [4, 5]
     other = [0, 1, 2, 3, 6, 7, 8, 9]
     assert np.abs(T[np.ix_(other, [2, 3])]).max() < 1e-6 * np.abs(T[np.ix_(fz_rows, [2, 3])]).max()
-    assert np.abs(T[np.ix_(fz_rows, [0, 1, 4, 5])]).max() < 1e-6 * np.abs(T[np.ix_(other, [0, 1, 4, 5])]).max()
+    assert (
+        np.abs(T[np.ix_(fz_rows, [0, 1, 4, 5])]).max()
+        < 1e-6 * np.abs(T[np.ix_(other, [0, 1, 4, 5])]).max()
+    )
 
 
 def test_closed_loop_harness_reduces_J(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(runs, "ROTOR_FACTORY", fake_factory())
     scn = load_scenario(SCENARIOS / "fig7_forward_speed.toml")
-    p = with_overrides(scn, {"flap.model": 2, "simulation.trim_revs": 2, "controller.settle_revs": 3,
-                             "simulation.steps_per_rev": 60, "controller.max_amplitude_deg": 30.0},
-                       kind="closed_loop")
+    p = with_overrides(
+        scn,
+        {
+            "flap.model": 2,
+            "simulation.trim_revs": 2,
+            "controller.settle_revs": 3,
+            "simulation.steps_per_rev": 60,
+            "controller.max_amplitude_deg": 30.0,
+        },
+        kind="closed_loop",
+    )
     res = runs.run_closed_loop(p)
     s = res.summary
     assert s["J_ratio"] < 0.01
@@ -138,14 +151,33 @@ def test_controller_fmu_agrees_with_harness(monkeypatch: pytest.MonkeyPatch, mod
     monkeypatch.setenv("ROTORFLAP_FMU_DIR", str(MCC.parent))
     from fmpy import read_model_description
 
-    nb = int(next(v.start for v in read_model_description(str(MCC)).modelVariables if v.name == N.CTRL_NB))
+    nb = int(
+        next(
+            v.start for v in read_model_description(str(MCC)).modelVariables if v.name == N.CTRL_NB
+        )
+    )
     monkeypatch.setattr(runs, "ROTOR_FACTORY", fake_factory(nb=nb))
     scn = load_scenario(SCENARIOS / "fig7_forward_speed.toml")
-    common = {"flap.model": 1, "simulation.trim_revs": 2, "controller.settle_revs": 3,
-              "simulation.steps_per_rev": 60, "controller.max_amplitude_deg": 30.0}
+    common = {
+        "flap.model": 1,
+        "simulation.trim_revs": 2,
+        "controller.settle_revs": 3,
+        "simulation.steps_per_rev": 60,
+        "controller.max_amplitude_deg": 30.0,
+    }
     ref = runs.run_closed_loop(with_overrides(scn, common, kind="closed_loop")).summary
-    fmu = runs.run_closed_loop(with_overrides(scn, {**common, "controller.source": "fmu", "controller.mode": mode,
-                                                   "controller.loop_revs": 70}, kind="closed_loop")).summary
+    fmu = runs.run_closed_loop(
+        with_overrides(
+            scn,
+            {
+                **common,
+                "controller.source": "fmu",
+                "controller.mode": mode,
+                "controller.loop_revs": 70,
+            },
+            kind="closed_loop",
+        )
+    ).summary
     assert fmu["controller_phase"] == 2
     assert fmu["J_uncontrolled"] == pytest.approx(ref["J_uncontrolled"], rel=1e-9)
     assert fmu["J_controlled"] == pytest.approx(ref["J_controlled"], rel=1e-3)
@@ -160,9 +192,14 @@ def test_open_loop_command_reaches_rotor_inputs() -> None:
     rec = m.run(1, record=True)
     assert rec is not None
     psi = np.unwrap(rec["psi"])
-    np.testing.assert_allclose(rec["cmd1"], math.radians(2) * np.cos(4 * psi - math.radians(240)), atol=1e-12)
-    np.testing.assert_allclose(rec["cmd2"], math.radians(2) * np.cos(4 * (psi + 2 * np.pi / 5) - math.radians(240)),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        rec["cmd1"], math.radians(2) * np.cos(4 * psi - math.radians(240)), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        rec["cmd2"],
+        math.radians(2) * np.cos(4 * (psi + 2 * np.pi / 5) - math.radians(240)),
+        atol=1e-12,
+    )
     assert m.cmd_names[0] == N.idx(N.ACTUATOR_INPUT, 1)
     assert H.half_peak_to_peak(rec["cmd1"]) == pytest.approx(math.radians(2), rel=1e-3)
 

@@ -32,8 +32,12 @@ def test_half_peak_to_peak_of_cosine() -> None:
 
 def test_hub_vector_and_objective() -> None:
     psi = psi_grid()
-    loads = np.column_stack([c * np.cos(5 * psi) + s * np.sin(5 * psi)
-                             for c, s in [(1, 0), (0, 2), (3, 0), (0, 0), (1, 1)]])
+    loads = np.column_stack(
+        [
+            c * np.cos(5 * psi) + s * np.sin(5 * psi)
+            for c, s in [(1, 0), (0, 2), (3, 0), (0, 0), (1, 1)]
+        ]
+    )
     z = H.hub_vector(psi, loads, 5)
     np.testing.assert_allclose(z, [1, 0, 0, 2, 3, 0, 0, 0, 1, 1], atol=1e-12)
     w = [0.040, 0.023, 1.0, 0.440, 0.136]  # eq. 40

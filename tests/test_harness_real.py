@@ -38,8 +38,13 @@ def test_scenarios_check_against_real_model_description() -> None:
     from fmpy import read_model_description
 
     md = read_model_description(str(ROTOR))
-    for name in ("mdart_baseline", "fig5_actuator_stiffness", "fig6_flap_location", "fig7_forward_speed",
-                 "modes_mdart"):
+    for name in (
+        "mdart_baseline",
+        "fig5_actuator_stiffness",
+        "fig6_flap_location",
+        "fig7_forward_speed",
+        "modes_mdart",
+    ):
         load_scenario(SCENARIOS / f"{name}.toml", model_description=md)
 
 
@@ -66,7 +71,9 @@ def test_trim_reaches_target_thrust() -> None:
     if "CTsigma_mean" in s:
         assert s["CTsigma_mean"] == pytest.approx(0.0774, rel=0.02)
     if "spanwise_moments.csv" in res.tables:
-        assert all(math.isfinite(v) for v in res.tables["spanwise_moments.csv"]["flap_moment_hpp_Nm"])
+        assert all(
+            math.isfinite(v) for v in res.tables["spanwise_moments.csv"]["flap_moment_hpp_Nm"]
+        )
 
 
 @need_rotor
@@ -75,7 +82,10 @@ def test_trim_reaches_target_thrust() -> None:
 def test_closed_loop_fig7_point(model: int) -> None:
     """Paper Fig. 7a: J_controlled < 0.4 J_uncontrolled at mu = 0.3 for both flap models."""
     scn = load_scenario(SCENARIOS / "fig7_forward_speed.toml")
-    p = with_overrides(scn, {"flap.model": model, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8},
-                       kind="closed_loop")
+    p = with_overrides(
+        scn,
+        {"flap.model": model, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8},
+        kind="closed_loop",
+    )
     s = runs.run_closed_loop(p).summary
     assert s["J_ratio"] < 0.4

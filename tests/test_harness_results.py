@@ -69,5 +69,7 @@ def test_csv_column_lengths(tmp_path: Path) -> None:
 
 
 def test_json_numpy_and_nan(tmp_path: Path) -> None:
-    R.write_json(tmp_path / "s.json", {"x": np.float64(2.5), "v": np.arange(3), "bad": float("nan")})
+    R.write_json(
+        tmp_path / "s.json", {"x": np.float64(2.5), "v": np.arange(3), "bad": float("nan")}
+    )
     assert json.loads((tmp_path / "s.json").read_text()) == {"x": 2.5, "v": [0, 1, 2], "bad": None}

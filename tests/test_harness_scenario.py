@@ -39,12 +39,18 @@ TABLE = {
     N.ACTUATOR_STIFFNESS: ParamInfo(N.ACTUATOR_STIFFNESS, "Real", "parameter", min=0.0, max=1e6),
     N.ACTUATOR_DAMPING: ParamInfo(N.ACTUATOR_DAMPING, "Real", "parameter", min=0.0, max=1e4),
     N.TRIM_MODE: ParamInfo(N.TRIM_MODE, "Integer", "parameter", min=0, max=1),
-    N.TRIM_TARGET_CT_SIGMA: ParamInfo(N.TRIM_TARGET_CT_SIGMA, "Real", "parameter", min=0.0, max=0.2),
+    N.TRIM_TARGET_CT_SIGMA: ParamInfo(
+        N.TRIM_TARGET_CT_SIGMA, "Real", "parameter", min=0.0, max=0.2
+    ),
     N.AZIMUTH: ParamInfo(N.AZIMUTH, "Real", "output"),
     N.FLAP_ENABLED: ParamInfo(N.FLAP_ENABLED, "Boolean", "parameter"),
     N.LOADS_N_GAUGES: ParamInfo(N.LOADS_N_GAUGES, "Integer", "parameter", min=0, max=16),
-    **{N.idx(N.GAUGE_RADIUS, g): ParamInfo(N.idx(N.GAUGE_RADIUS, g), "Real", "parameter", min=0, max=1)
-       for g in range(1, 17)},
+    **{
+        N.idx(N.GAUGE_RADIUS, g): ParamInfo(
+            N.idx(N.GAUGE_RADIUS, g), "Real", "parameter", min=0, max=1
+        )
+        for g in range(1, 17)
+    },
 }
 
 
@@ -57,11 +63,18 @@ def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
 HEAD = '[scenario]\nname = "t"\nkind = "closed_loop"\n'
 
 
-HARNESS_SCENARIOS = ["mdart_baseline", "fig5_actuator_stiffness", "fig6_flap_location", "fig7_forward_speed",
-                     "modes_mdart"]  # the hil_*.toml files follow harness.can's own schema
+HARNESS_SCENARIOS = [
+    "mdart_baseline",
+    "fig5_actuator_stiffness",
+    "fig6_flap_location",
+    "fig7_forward_speed",
+    "modes_mdart",
+]  # the hil_*.toml files follow harness.can's own schema
 
 
-@pytest.mark.parametrize("path", [SCENARIOS / f"{n}.toml" for n in HARNESS_SCENARIOS], ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path", [SCENARIOS / f"{n}.toml" for n in HARNESS_SCENARIOS], ids=lambda p: p.name
+)
 def test_shipped_scenarios_validate(path: Path) -> None:
     scn = load_scenario(path)
     assert scn.name == path.stem
@@ -76,7 +89,15 @@ def test_shipped_table4_pairs() -> None:
     assert scn.sweep is not None
     mu = scn.sweep.zip["flight.advance_ratio"]
     a = scn.sweep.zip["flight.shaft_angle_deg"]
-    assert dict(zip(mu, a, strict=True)) == {0.05: 0.5, 0.1: 1.1, 0.15: 2.6, 0.2: 4.9, 0.25: 6.9, 0.3: 8.8, 0.35: 10.9}
+    assert dict(zip(mu, a, strict=True)) == {
+        0.05: 0.5,
+        0.1: 1.1,
+        0.15: 2.6,
+        0.2: 4.9,
+        0.25: 6.9,
+        0.3: 8.8,
+        0.35: 10.9,
+    }
 
 
 def test_unknown_key_names_file_and_key(tmp_path: Path) -> None:
@@ -98,7 +119,12 @@ def test_out_of_range_names_range(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError) as e:
         load_scenario(p)
     msg = str(e.value)
-    assert str(p) in msg and "flight.advance_ratio" in msg and "0.0 <= value <= 1.0" in msg and "1.5" in msg
+    assert (
+        str(p) in msg
+        and "flight.advance_ratio" in msg
+        and "0.0 <= value <= 1.0" in msg
+        and "1.5" in msg
+    )
 
 
 def test_wrong_type(tmp_path: Path) -> None:
@@ -169,7 +195,9 @@ def test_flap_section_checked_against_model(tmp_path: Path) -> None:
 
 
 def test_deg_keys_convert_to_radians(tmp_path: Path) -> None:
-    p = write(tmp_path, HEAD + '[rotor]\n"rotor.twist_deg" = -10.0\n[flight]\nshaft_angle_deg = 4.9\n')
+    p = write(
+        tmp_path, HEAD + '[rotor]\n"rotor.twist_deg" = -10.0\n[flight]\nshaft_angle_deg = 4.9\n'
+    )
     scn = load_scenario(p, table=TABLE)
     params = rotor_parameters(scn)
     assert params[N.TWIST][0] == pytest.approx(math.radians(-10.0))
@@ -179,14 +207,19 @@ def test_deg_keys_convert_to_radians(tmp_path: Path) -> None:
 
 
 def test_sweep_zip_lengths(tmp_path: Path) -> None:
-    p = write(tmp_path, '[scenario]\nname = "s"\nkind = "sweep"\n[sweep.zip]\n"flight.advance_ratio" = [0.1, 0.2]\n'
-              '"flight.shaft_angle_deg" = [1.0]\n')
+    p = write(
+        tmp_path,
+        '[scenario]\nname = "s"\nkind = "sweep"\n[sweep.zip]\n"flight.advance_ratio" = [0.1, 0.2]\n'
+        '"flight.shaft_angle_deg" = [1.0]\n',
+    )
     with pytest.raises(ScenarioError, match="same length"):
         load_scenario(p)
 
 
 def test_sweep_unknown_fmu_key(tmp_path: Path) -> None:
-    p = write(tmp_path, '[scenario]\nname = "s"\nkind = "sweep"\n[sweep.grid]\n"rotor.omegaa" = [1.0]\n')
+    p = write(
+        tmp_path, '[scenario]\nname = "s"\nkind = "sweep"\n[sweep.grid]\n"rotor.omegaa" = [1.0]\n'
+    )
     with pytest.raises(ScenarioError, match=r"sweep\.grid\.rotor\.omegaa"):
         load_scenario(p, table=TABLE)
 

@@ -34,7 +34,11 @@ ROTOR = _built(N.ROTOR_FMU)
 def _ssd(path: Path) -> ET.Element:
     with zipfile.ZipFile(path) as z:
         names = set(z.namelist())
-        assert {"SystemStructure.ssd", "resources/RotorFlap.fmu", "resources/MulticyclicController.fmu"} <= names
+        assert {
+            "SystemStructure.ssd",
+            "resources/RotorFlap.fmu",
+            "resources/MulticyclicController.fmu",
+        } <= names
         return ET.fromstring(z.read("SystemStructure.ssd"))
 
 
@@ -44,33 +48,61 @@ def test_ssd_structure(tmp_path: Path, model: int) -> None:
     assert MCC is not None
     from fmpy import read_model_description
 
-    nb = int(next(v.start for v in read_model_description(str(MCC)).modelVariables if v.name == N.CTRL_NB))
+    nb = int(
+        next(
+            v.start for v in read_model_description(str(MCC)).modelVariables if v.name == N.CTRL_NB
+        )
+    )
     rotor = fake_rotor_fmu(tmp_path / "RotorFlap.fmu", nb=nb)
-    scn = with_overrides(load_scenario(SCENARIOS / "fig7_forward_speed.toml"),
-                         {"flap.model": model, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8},
-                         kind="closed_loop")
+    scn = with_overrides(
+        load_scenario(SCENARIOS / "fig7_forward_speed.toml"),
+        {"flap.model": model, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8},
+        kind="closed_loop",
+    )
     out = export_ssp(scn, tmp_path / "sys.ssp", rotor, MCC)
     root = _ssd(out)
     ns = {"ssd": NS["ssd"], "ssv": NS["ssv"], "ssc": NS["ssc"], "osp": NS["osp"]}
     comps = {c.get("name"): c for c in root.iterfind("ssd:System/ssd:Elements/ssd:Component", ns)}
     assert set(comps) == {"rotor", "controller"}
     assert comps["rotor"].get("source") == "resources/RotorFlap.fmu"
-    declared = {(cn, k.get("name")) for cn, c in comps.items() for k in c.iterfind("ssd:Connectors/ssd:Connector", ns)}
-    conns = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
-             for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", ns)]
+    declared = {
+        (cn, k.get("name"))
+        for cn, c in comps.items()
+        for k in c.iterfind("ssd:Connectors/ssd:Connector", ns)
+    }
+    conns = [
+        (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+        for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", ns)
+    ]
     target = N.ACTUATOR_INPUT if model == 1 else N.FLAP_DEFLECTION_INPUT
     expected = {("rotor", a, "controller", b) for a, b in N.ROTOR_TO_CONTROLLER}
-    expected |= {("controller", N.idx(N.CTRL_OUTPUT, i), "rotor", N.idx(target, i)) for i in range(1, nb + 1)}
+    expected |= {
+        ("controller", N.idx(N.CTRL_OUTPUT, i), "rotor", N.idx(target, i)) for i in range(1, nb + 1)
+    }
     assert set(conns) == expected
     for se, sc, ee, ec in conns:
         assert (se, sc) in declared and (ee, ec) in declared
     params = {p.get("name"): p[0] for p in comps["rotor"].iterfind(".//ssv:Parameter", ns)}
     assert params[N.FLAP_MODEL].get("value") == str(model)
     assert float(params[N.SHAFT_ANGLE].get("value")) == pytest.approx(math.radians(8.8))
-    assert float(params[N.ACTUATOR_STIFFNESS].get("value")) == pytest.approx(81.52 * 1.3558179483314004)
-    cparams = {p.get("name"): p[0].get("value") for p in comps["controller"].iterfind(".//ssv:Parameter", ns)}
-    assert [float(cparams[N.idx(N.CTRL_WEIGHT, i)]) for i in range(1, 6)] == [0.040, 0.023, 1.0, 0.440, 0.136]
-    algo = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", ns)
+    assert float(params[N.ACTUATOR_STIFFNESS].get("value")) == pytest.approx(
+        81.52 * 1.3558179483314004
+    )
+    cparams = {
+        p.get("name"): p[0].get("value")
+        for p in comps["controller"].iterfind(".//ssv:Parameter", ns)
+    }
+    assert [float(cparams[N.idx(N.CTRL_WEIGHT, i)]) for i in range(1, 6)] == [
+        0.040,
+        0.023,
+        1.0,
+        0.440,
+        0.136,
+    ]
+    algo = root.find(
+        "ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm",
+        ns,
+    )
     assert algo is not None
     assert float(algo.get("baseStepSize")) == pytest.approx(2 * math.pi / (41.05014400690663 * 180))
 
@@ -82,9 +114,11 @@ def test_libcosim_runs_exported_ssp(tmp_path: Path) -> None:
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
 
-    scn = with_overrides(load_scenario(SCENARIOS / "fig7_forward_speed.toml"),
-                         {"flap.model": 1, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8},
-                         kind="closed_loop")
+    scn = with_overrides(
+        load_scenario(SCENARIOS / "fig7_forward_speed.toml"),
+        {"flap.model": 1, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8},
+        kind="closed_loop",
+    )
     out = export_ssp(scn, tmp_path / "sys.ssp", ROTOR, MCC)
     ex = CosimExecution.from_ssp_file(str(out))
     assert ex.num_slaves() == 2

@@ -20,8 +20,10 @@ TESTS = Path(__file__).resolve().parent
 
 
 def test_expand_grid_times_zip() -> None:
-    pts = S.expand_points({"flap.model": [1, 2]}, {"flight.advance_ratio": [0.1, 0.2, 0.3],
-                                                   "flight.shaft_angle_deg": [1.1, 4.9, 8.8]})
+    pts = S.expand_points(
+        {"flap.model": [1, 2]},
+        {"flight.advance_ratio": [0.1, 0.2, 0.3], "flight.shaft_angle_deg": [1.1, 4.9, 8.8]},
+    )
     assert len(pts) == 6
     assert pts[0] == {"flap.model": 1, "flight.advance_ratio": 0.1, "flight.shaft_angle_deg": 1.1}
     assert pts[5] == {"flap.model": 2, "flight.advance_ratio": 0.3, "flight.shaft_angle_deg": 8.8}
@@ -61,9 +63,18 @@ run_points(pts, slow_point, sys.argv[1], workers=2, progress=False)
 
 
 def _run_sweep_proc(out: Path, log: Path) -> subprocess.Popen[bytes]:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]), "RF_SWEEP_LOG": str(log)}
-    return subprocess.Popen([sys.executable, "-c", SCRIPT, str(out)], env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]),
+        "RF_SWEEP_LOG": str(log),
+    }
+    return subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(out)],
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def test_dask_sweep_resumes_after_kill(tmp_path: Path) -> None:
@@ -75,7 +86,11 @@ def test_dask_sweep_resumes_after_kill(tmp_path: Path) -> None:
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline:
-            if len(list((out / "points").glob("*.json"))) >= 5 if (out / "points").is_dir() else False:
+            if (
+                len(list((out / "points").glob("*.json"))) >= 5
+                if (out / "points").is_dir()
+                else False
+            ):
                 break
             if proc.poll() is not None:
                 break
@@ -104,9 +119,16 @@ def test_existing_scheduler_used_unchanged(tmp_path: Path) -> None:
     """--scheduler ADDRESS: the points run on that cluster, which is left running as it was."""
     from dask.distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
-        recs = S.run_points([{"x": 2}, {"x": 3}], slow_point, tmp_path / "o", scheduler=cluster.scheduler_address,
-                            progress=False)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        recs = S.run_points(
+            [{"x": 2}, {"x": 3}],
+            slow_point,
+            tmp_path / "o",
+            scheduler=cluster.scheduler_address,
+            progress=False,
+        )
         assert [r["result"]["y"] for r in recs] == [4.0, 9.0]
         with Client(cluster.scheduler_address) as c:
             assert len(c.scheduler_info()["workers"]) == 1

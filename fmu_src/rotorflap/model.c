@@ -49,7 +49,7 @@ enum {
     VR_CTS, VR_TIPFLAP, VR_TIPLAG, VR_TIPTWIST, VR_L0, VR_LC, VR_LS, VR_JACOBI, VR_TCOLL,
     VR_TLAT, VR_TLON, VR_B1C, VR_B1S, VR_TCONV, VR_TRES, VR_TITER, VR_REVS, VR_CLAMPS,
     VR_FLAPDEF = 340, VR_FLAPRATE = 360, VR_HINGE = 380, VR_ACTPOW = 400, VR_ACTMOM = 420,
-    VR_GFLAP = 440, VR_GCHORD = 460, VR_GTOR = 480,
+    VR_GFLAP = 440, VR_GCHORD = 460, VR_GTOR = 480, VR_HSTIFF = 1400, VR_HDAMP = 1420,
     VR_FREQ = 500, VR_MTYPE = 520, VR_SOLIDITY = 540, VR_LOCK, VR_HINGED,
     VR_SHAPER = 600, VR_SHAPEW = 700, VR_SHAPEV = 900, VR_SHAPEPHI = 1100
 };
@@ -246,6 +246,11 @@ static const VarDesc VARIABLES[] = {
         "power delivered by the actuator of blade i"),
     OUT("actuator.moment", VR_ACTMOM, RF_NB, out.actuatorMoment, "N.m", NULL,
         "moment the actuator applies to the flap of blade i"),
+    OUT("flap.hingeStiffness", VR_HSTIFF, RF_NB, out.hingeStiffness, "N.m/rad", NULL,
+        "-d(flap.hingeMoment[i])/d(delta_f): local hinge stiffness (aerodynamic + centrifugal) "
+        "for impedance feed-forward on a hardware-in-the-loop bench"),
+    OUT("flap.hingeDamping", VR_HDAMP, RF_NB, out.hingeDamping, "N.m.s/rad", NULL,
+        "-d(flap.hingeMoment[i])/d(delta_f'): local hinge damping (aerodynamic)"),
     OUT("loads.flapMoment", VR_GFLAP, RF_MAX_GAUGES, out.gaugeFlapMoment, "N.m", NULL,
         "blade 1 flap bending moment at loads.gaugeRadius[g] (force summation, tip up +)"),
     OUT("loads.chordMoment", VR_GCHORD, RF_MAX_GAUGES, out.gaugeChordMoment, "N.m", NULL,

@@ -986,6 +986,22 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
             Hin -= r->phiThetaCoupling * thdd;
             (void)ddd;
             out->hingeMoment[b] = Hin;
+            /* local slopes of that hinge moment, for a bench that applies
+             * H + (-Kh)(delta - delta_ref) + (-Ch)(delta' - delta'_ref) between load updates
+             * (impedance feed-forward against the loop delay): quasi-steady flap aero
+             * (ch_d, ch_dd at the rigid-blade UT) plus the structural centrifugal terms */
+            {
+                double kh = Kff, ch = Dff;
+                if (p->rho > 0.0 && r->geomFlap.hasFlap) {
+                    for (int g = 0; g < RF_FLAP_POINTS; g++) {
+                        double ut = Om * r->fpX[g] + in->advanceRatio * Om * R * sin(psi);
+                        kh -= r->fpW[g] * p->rho * r->geomFlap.flap.ch_d * ut * fabs(ut);
+                        ch -= r->fpW[g] * p->rho * r->geomFlap.flap.ch_dd * fabs(ut);
+                    }
+                }
+                out->hingeStiffness[b] = kh;
+                out->hingeDamping[b] = ch;
+            }
             if (p->flapModel == FLAP_COUPLED) {
                 double tau = p->actuatorStiffness * (ua - d) + p->actuatorDamping * (uad - dd);
                 out->actuatorMoment[b] = tau;

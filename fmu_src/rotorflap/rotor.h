@@ -73,6 +73,7 @@ typedef struct {
     double thrust, power, torque, CT, CTsigma;
     double flapDeflection[RF_NB], flapRate[RF_NB], hingeMoment[RF_NB], actuatorPower[RF_NB];
     double actuatorMoment[RF_NB];
+    double hingeStiffness[RF_NB], hingeDamping[RF_NB]; /* -dH/d(delta), -dH/d(delta') (HIL feed-forward) */
     double tipFlap, tipLag, tipTwist;          /* blade 1 tip deflections (m, m, rad) */
     double gaugeFlapMoment[RF_MAX_GAUGES], gaugeChordMoment[RF_MAX_GAUGES],
         gaugeTorsionMoment[RF_MAX_GAUGES];     /* blade 1, N m */
