@@ -2,7 +2,8 @@
 
 A scenario file has the sections ``[scenario]`` (name, kind), ``[rotor]`` (FMU parameter
 overrides by FMU variable name), ``[flight]``, ``[flap]``, ``[actuator]``, ``[controller]``,
-``[simulation]``, ``[modes]``, ``[sweep]`` and ``[output]``.  Every section forbids unknown
+``[simulation]``, ``[loads]``, ``[modes]``, ``[sweep]`` and ``[output]``.  Unset optional
+keys leave the FMU's own defaults (the modelDescription start values) in force.  Every section forbids unknown
 keys.  Every error (TOML syntax, unknown key, wrong type, out-of-range value, unknown FMU
 variable) is raised as :class:`ScenarioError` with a message that names the file, the key and,
 where there is one, the allowed range.
@@ -100,7 +101,9 @@ class Controller(_Section):
     #: "harness": T identified by FMU state rollback and the eq. 39 optimum applied by the
     #: harness; "fmu": MulticyclicController.fmu coupled in the loop (controller.mode).
     source: Literal["harness", "fmu"] = "harness"
-    mode: Literal[0, 1, 2] = 1  # controller.mode of the FMU (source = "fmu")
+    #: controller.mode of the FMU (source = "fmu"): 0 off, 1 the FMU identifies T online,
+    #: 2 the harness identifies T by state rollback and gives it to the FMU (controller.T)
+    mode: Literal[0, 1, 2] = 1
     weights: Annotated[list[Annotated[float, Field(ge=0.0)]], Field(min_length=5, max_length=5)] = (
         list(EQ40_WEIGHTS)
     )

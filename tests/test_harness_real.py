@@ -89,3 +89,28 @@ def test_closed_loop_fig7_point(model: int) -> None:
     )
     s = runs.run_closed_loop(p).summary
     assert s["J_ratio"] < 0.4
+
+
+@need_rotor
+def test_state_rollback_and_serialization_on_real_fmu() -> None:
+    """Saving, restoring and (de)serializing the FMU state reproduces the hub loads bit for bit."""
+    from harness.cosim import RotorMaster
+
+    scn = load_scenario(SCENARIOS / "mdart_baseline.toml")
+    rotor = runs.open_rotor(scn)
+    try:
+        m = RotorMaster(rotor, steps_per_rev=scn.simulation.steps_per_rev)
+        m.run(1)
+        s = rotor.get_state()
+        blob = rotor.serialize_state(s)
+        ref = m.run(1, record=True)
+        rotor.set_state(s)
+        again = m.run(1, record=True)
+        rotor.set_state(rotor.deserialize_state(blob, s[1]))
+        third = m.run(1, record=True)
+        assert ref is not None and again is not None and third is not None
+        for lab in N.HUB_LOAD_LABELS:
+            assert (ref[lab] == again[lab]).all() and (ref[lab] == third[lab]).all()
+        rotor.free_state(s)
+    finally:
+        rotor.close()

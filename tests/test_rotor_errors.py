@@ -33,7 +33,7 @@ TESTS = Path(__file__).resolve().parent
 if str(TESTS) not in sys.path:
     sys.path.insert(0, str(TESTS))
 
-import fmi_checks as fc  # noqa: E402
+import fmi_checks as fc
 
 REPO = TESTS.parent
 DATA = REPO / "scenarios" / "data"
@@ -262,12 +262,14 @@ def test_negative_value_rejected_by_set(name: str, value: float, where: str,
         ops.append(["enter"])
     ops += [["exit"], ["get", name], ["reset"], *good_init()]
     res = in_child("child_ops", ops=ops)
-    rec = next(r for r in res["ops"] if r["op"] == ["set", name, value])
+    recs = res["ops"]
+    rec = next(r for r in recs if r["op"] == ["set", name, value])
     assert_error(rec, name, f"{value:g}", declared_range(name))
-    after = {tuple(r["op"][:1]): r for r in res["ops"]}
-    assert after[("exit",)]["status"] == OK, after[("exit",)]["log"]
+    exit1 = next(r for r in recs if r["op"] == ["exit"])
+    assert exit1["status"] == OK, exit1["log"]
     start = float(fc.unpack(fmu_file()).variable(name).start)
-    assert after[("get",)]["value"] == start, "a rejected fmi2Set* changed the value"
+    got = next(r for r in recs if r["op"] == ["get", name])
+    assert got["value"] == start, "a rejected fmi2Set* changed the value"
     assert_recovered(res, reference)
 
 
@@ -580,7 +582,6 @@ def child_failed_step_rollback(n_before: int, n_after: int) -> dict[str, Any]:
         marker = 0.123456789012345
         assert _set(s, "actuator.input[1]", marker) == OK
         blob = bytearray(s.fmu.serializeFMUstate(s.fmu.getFMUstate()))
-        pat = ctypes.c_double(marker).value.hex()  # sanity only
         mb = bytes(ctypes.c_double(marker))
         out["marker_hits"] = blob.count(mb)
         blob = blob.replace(mb, bytes(ctypes.c_double(math.nan)))
@@ -600,7 +601,6 @@ def child_failed_step_rollback(n_before: int, n_after: int) -> dict[str, Any]:
         out["again"] = s.run(t0, n_after, h).tolist()
         s.fmu.freeFMUstate(good)
         s.fmu.freeFMUstate(bad)
-        del pat
     finally:
         s.free()
     return out
@@ -639,7 +639,6 @@ def child_diverging_run(start: dict[str, Any], n: int) -> dict[str, Any]:
         s.initialize(start)
         st_ = s.fmu.getFMUstate()
         for k in range(n):
-            s.fmu.getFMUstate_ = None
             assert s.call("fmi2GetFMUstate", ctypes.byref(st_)) == OK
             before = [float(x) for x in s.read_outputs()]
             n0 = len(s.messages)

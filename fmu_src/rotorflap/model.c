@@ -300,10 +300,26 @@ static void set_defaults(void *data)
     (void)data;
 }
 
-/* file name: empty -> resource, "file:" URI -> path */
+/* value of a %XX escape digit, -1 if c is not a hex digit */
+static int hex_digit(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+/* File parameter -> local path.  Empty: defaultName in the resources folder.  A "file:" URI
+ * (file:/p, file:///p, file://localhost/p) is percent-decoded; anything else is a plain path
+ * used verbatim (a '%' in a plain file name is just a character).  A URI naming another host,
+ * with a bad or NUL escape, or a path too long is an error naming the parameter and its value
+ * (never silently another file). */
 static int resolve_file(ModelInstance *inst, const char *given, const char *resourceDir,
                         const char *defaultName, const char *param, char *out, size_t outlen)
 {
+    static const char FORMS[] =
+        "allowed: a local path or a file: URI (file:/path, file:///path, "
+        "file://localhost/path) with valid %XX escapes";
     if (given[0] == '\0') {
         if (!resourceDir) {
             fmu_log(inst, LOG_ERROR, MS_ERROR,
@@ -311,25 +327,64 @@ static int resolve_file(ModelInstance *inst, const char *given, const char *reso
                     defaultName);
             return 1;
         }
-        snprintf(out, outlen, "%s%s", resourceDir, defaultName);
+        if ((size_t)snprintf(out, outlen, "%s%s", resourceDir, defaultName) >= outlen) {
+            fmu_log(inst, LOG_ERROR, MS_ERROR,
+                    "%s is empty and the resources path of %s is longer than %zu characters",
+                    param, defaultName, outlen - 1);
+            return 1;
+        }
         return 0;
     }
-    const char *s = given;
-    if (strncmp(s, "file://", 7) == 0) {
-        s += 7;
-        if (strncmp(s, "localhost", 9) == 0) s += 9;
-    } else if (strncmp(s, "file:", 5) == 0)
-        s += 5;
+    if (strncmp(given, "file:", 5) != 0) {
+        if (strlen(given) >= outlen) {
+            fmu_log(inst, LOG_ERROR, MS_ERROR, "%s = \"%s\": longer than %zu characters", param,
+                    given, outlen - 1);
+            return 1;
+        }
+        strcpy(out, given);
+        return 0;
+    }
+    const char *s = given + 5;
+    if (strncmp(s, "//", 2) == 0) {
+        s += 2;
+        if (strncmp(s, "localhost/", 10) == 0) s += 9;
+        if (*s != '/') {
+            fmu_log(inst, LOG_ERROR, MS_ERROR,
+                    "%s = \"%s\": the URI names a remote host; %s", param, given, FORMS);
+            return 1;
+        }
+    }
+    if (*s != '/') {
+        fmu_log(inst, LOG_ERROR, MS_ERROR, "%s = \"%s\": not an absolute file URI; %s", param,
+                given, FORMS);
+        return 1;
+    }
     size_t n = 0;
-    for (; *s && n + 1 < outlen; s++) {
-        if (s[0] == '%' && s[1] && s[2]) {
-            char hex[3] = {s[1], s[2], 0};
-            out[n++] = (char)strtol(hex, NULL, 16);
+    for (; *s; s++) {
+        char c = *s;
+        if (c == '%') {
+            int hi = hex_digit(s[1]), lo = hi >= 0 ? hex_digit(s[2]) : -1;
+            if (hi < 0 || lo < 0 || (hi == 0 && lo == 0)) {
+                fmu_log(inst, LOG_ERROR, MS_ERROR,
+                        "%s = \"%s\": invalid percent escape \"%.3s\" in the file URI; %s", param,
+                        given, s, FORMS);
+                return 1;
+            }
+            c = (char)(hi * 16 + lo);
             s += 2;
-        } else
-            out[n++] = *s;
+        }
+        if (n + 1 >= outlen) {
+            fmu_log(inst, LOG_ERROR, MS_ERROR, "%s = \"%s\": path longer than %zu characters",
+                    param, given, outlen - 1);
+            return 1;
+        }
+        out[n++] = c;
     }
     out[n] = '\0';
+    /* "/C:/dir" -> "C:/dir" (Windows drive letter) */
+    if (n >= 3 && out[0] == '/' && out[2] == ':' &&
+        ((out[1] >= 'A' && out[1] <= 'Z') || (out[1] >= 'a' && out[1] <= 'z')))
+        memmove(out, out + 1, n);
     return 0;
 }
 

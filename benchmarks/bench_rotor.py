@@ -1,0 +1,223 @@
+"""Speed of RotorFlap.fmu: real-time factor and where the time goes.
+
+    python benchmarks/bench_rotor.py [--repeats 5] [--revs 10] [--write]
+
+Every variant runs in this one process invocation, `--repeats` times, interleaved, and the
+median is reported, so the ratios are side by side on the same machine state. The C driver
+(benchmarks/fmu_driver.c, compiled here against fmpy's FMI headers) steps the FMU binary with
+no Python in the loop; the fmpy rows step the same binary through fmpy's FMU2Slave, so their
+difference is the importer (FMI + Python) overhead. With `--callgrind` the default case also
+runs under valgrind's callgrind and the instruction share of each function is listed
+(instructions, not seconds: repeatable whatever else the machine does). `--write` replaces the
+generated section of benchmarks/README.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+import fmpy
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+sys.path.insert(0, str(REPO))
+import rotorflap_fmu  # noqa: E402
+
+OMEGA = 392.0 * 2.0 * math.pi / 60.0
+REV = 2.0 * math.pi / OMEGA
+FLIGHT = {"control.collective": math.radians(14.0), "flight.advanceRatio": 0.3,
+          "flight.shaftAngle": math.radians(8.8)}
+
+
+def build_driver(tmp: Path) -> Path:
+    exe = tmp / "fmu_driver"
+    inc = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(["cc", "-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{inc}",
+                    str(HERE / "fmu_driver.c"), "-o", str(exe), "-ldl"], check=True)
+    return exe
+
+
+class Unpacked:
+    def __init__(self, fmu: Path, tmp: Path):
+        self.dir = tmp / fmu.stem
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(self.dir)
+        self.md = read_model_description(str(fmu))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.binary = self.dir / "binaries" / "linux64" / f"{fmu.stem}.so"
+
+    def args(self, params: dict[str, float | int]) -> list[str]:
+        out = []
+        for k, v in params.items():
+            var = self.vars[k]
+            out.append(f"{var.valueReference}:i={int(v)}" if var.type == "Integer"
+                       else f"{var.valueReference}={float(v)!r}")
+        return out
+
+
+def run_c(exe: Path, un: Unpacked, params: dict, revs: int, comm: int,
+          wrap: list[str] | None = None) -> float:
+    cmd = [*(wrap or []), str(exe), str(un.binary), str(un.dir), un.md.guid, str(revs),
+           str(comm), *un.args(params)]
+    res = subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return float(res.stdout.split()[0])  # wall seconds per revolution
+
+
+def run_fmpy(un: Unpacked, params: dict, revs: int, comm: int) -> float:
+    fmu = FMU2Slave(guid=un.md.guid, unzipDirectory=str(un.dir),
+                    modelIdentifier=un.md.coSimulation.modelIdentifier, instanceName="b")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, v in params.items():
+        var = un.vars[k]
+        if var.type == "Integer":
+            fmu.setInteger([var.valueReference], [int(v)])
+        else:
+            fmu.setReal([var.valueReference], [float(v)])
+    fmu.exitInitializationMode()
+    h = REV / comm
+    vr = [un.vars["hub.force[3]"].valueReference]
+    t = 0.0
+    t0 = time.perf_counter()
+    for _ in range(revs * comm):
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        t += h
+        fmu.getReal(vr)
+    wall = (time.perf_counter() - t0) / revs
+    fmu.terminate()
+    fmu.freeInstance()
+    return wall
+
+
+def build_nb(nb: int, tmp: Path) -> Path:
+    """RotorFlap.fmu built for nb blades (CMake option ROTORFLAP_NB)."""
+    bdir = tmp / f"build-nb{nb}"
+    subprocess.run(["cmake", "-S", str(REPO), "-B", str(bdir), "-DCMAKE_BUILD_TYPE=Release",
+                    f"-DROTORFLAP_NB={nb}"], check=True, capture_output=True)
+    subprocess.run(["cmake", "--build", str(bdir), "-j2", "--target", "RotorFlap_fmu"], check=True,
+                   capture_output=True)
+    found = list(bdir.rglob("RotorFlap.fmu"))
+    if not found:
+        raise RuntimeError(f"no RotorFlap.fmu in {bdir}")
+    return found[0]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--revs", type=int, default=10)
+    ap.add_argument("--comm", type=int, default=36, help="communication steps per revolution")
+    ap.add_argument("--blades", default="3,4,5,7", help="blade counts to build and time")
+    ap.add_argument("--callgrind", action="store_true")
+    ap.add_argument("--write", action="store_true", help="update benchmarks/README.md")
+    a = ap.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix="rf_bench_"))
+    try:
+        exe = build_driver(tmp)
+        un = Unpacked(rotorflap_fmu.fmu_path("RotorFlap"), tmp)
+        cases: list[tuple[str, str, dict, str]] = [
+            ("default (8 modes, 20 stations, Pitt-Peters, 360 steps/rev, 2 iterations)", "c",
+             FLIGHT, "default"),
+            ("same through fmpy (FMI + Python overhead)", "fmpy", FLIGHT, "fmpy"),
+            ("vacuum: structure + flap dynamics only", "c", {**FLIGHT, "air.density": 0.0}, "vac"),
+            ("uniform inflow", "c", {**FLIGHT, "inflow.model": 1}, "unif"),
+            ("Drees inflow", "c", {**FLIGHT, "inflow.model": 2}, "drees"),
+            ("1 iteration", "c", {**FLIGHT, "solver.maxIterations": 1}, "it1"),
+            ("180 steps/rev", "c", {**FLIGHT, "solver.stepsPerRev": 180}, "s180"),
+            ("180 steps/rev, 1 iteration", "c",
+             {**FLIGHT, "solver.stepsPerRev": 180, "solver.maxIterations": 1}, "s180i1"),
+            ("prescribed flap", "c", {**FLIGHT, "flap.model": 2}, "presc"),
+        ]
+        for m in (2, 4, 12, 16):
+            cases.append((f"{m} modes", "c", {**FLIGHT, "blade.nModes": m}, f"m{m}"))
+        for s in (10, 40):
+            cases.append((f"{s} stations", "c", {**FLIGHT, "aero.stations": s}, f"st{s}"))
+        nb_fmus = {}
+        for nb in [int(x) for x in a.blades.split(",") if x]:
+            if nb == 5:
+                continue
+            nb_fmus[nb] = Unpacked(build_nb(nb, tmp / f"nb{nb}"), tmp / f"nb{nb}")
+            cases.append((f"{nb} blades", f"nb{nb}", FLIGHT, f"nb{nb}"))
+        times: dict[str, list[float]] = {key: [] for *_, key in cases}
+        for _ in range(a.repeats):
+            for _label, how, params, key in cases:
+                if how == "fmpy":
+                    times[key].append(run_fmpy(un, params, a.revs, a.comm))
+                elif how.startswith("nb"):
+                    times[key].append(run_c(exe, nb_fmus[int(how[2:])], params, a.revs, a.comm))
+                else:
+                    times[key].append(run_c(exe, un, params, a.revs, a.comm))
+        med = {k: statistics.median(v) for k, v in times.items()}
+        base = med["default"]
+        lines = [
+            f"Machine: {os.cpu_count()} cores; `python benchmarks/bench_rotor.py --repeats "
+            f"{a.repeats} --revs {a.revs}`; mu = 0.3, shaft 8.8 deg, {a.comm} communication "
+            "steps per revolution; medians of interleaved repeats.",
+            "",
+            "| case | wall per revolution (ms) | real-time factor | time vs default |",
+            "|---|---|---|---|",
+        ]
+        for label, _how, _p, key in cases:
+            lines.append(f"| {label} | {med[key] * 1e3:.2f} | {REV / med[key]:.1f} | "
+                         f"{med[key] / base:.2f} |")
+        aero_share = 1.0 - med["vac"] / base
+        lines += [
+            "",
+            f"Where the time goes (default case): structure + flap dynamics + FMI glue "
+            f"{med['vac'] / base:.0%} (the vacuum run), aerodynamics and inflow "
+            f"{aero_share:.0%}; Pitt-Peters vs uniform inflow {med['default'] / med['unif']:.2f}x; "
+            f"the importer (fmpy + Python) adds {(med['fmpy'] - base) / base:.0%} at "
+            f"{a.comm} steps per revolution.",
+        ]
+        if a.callgrind and shutil.which("valgrind"):
+            out = tmp / "cg.out"
+            run_c(exe, un, FLIGHT, 2, a.comm,
+                  wrap=["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"])
+            ann = subprocess.run(["callgrind_annotate", str(out)], capture_output=True,
+                                 text=True).stdout
+            rows = []
+            for line in ann.splitlines():
+                mm = re.match(r"\s*([\d,]+)\s+\(\s*([\d.]+)%\)\s+(\S+)", line)
+                if mm and "PROGRAM TOTALS" not in line:
+                    fn = mm.group(3).split(":")[-1].split(" ")[0]
+                    rows.append((float(mm.group(2)), fn))
+            lines += ["", "Instruction share by function (callgrind, default case, 2 revolutions "
+                      "including initialization):", "", "| function | share |", "|---|---|"]
+            for share, fn in rows[:12]:
+                lines.append(f"| `{fn}` | {share:.1f} % |")
+        text = "\n".join(lines)
+        print(text)
+        if a.write:
+            readme = HERE / "README.md"
+            old = readme.read_text() if readme.exists() else ""
+            begin, end = "<!-- bench_rotor:begin -->", "<!-- bench_rotor:end -->"
+            block = f"{begin}\n{text}\n{end}"
+            if begin in old:
+                new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _m: block, old,
+                             flags=re.S)
+            else:
+                new = old + ("\n" if old else "") + "## RotorFlap.fmu speed\n\n" + block + "\n"
+            tmpf = readme.with_suffix(".tmp")
+            tmpf.write_text(new)
+            os.replace(tmpf, readme)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
