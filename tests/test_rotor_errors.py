@@ -309,9 +309,6 @@ def test_nan_input_after_initialization(name: str, reference: list[list[float]])
     assert recs[-4]["value"] + recs[-1]["value"] == reference
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the glue's NaN message ('... = nan is not a finite number') does not state the declared "
-    "range; patch for fmu_src/common/fmu_glue.c check_number() in the QA report"))
 def test_nan_message_states_allowed_range() -> None:
     ops = [["setup"], ["set", "actuator.input[1]", math.nan]]
     rec = in_child("child_ops", ops=ops)["ops"][-1]
@@ -355,11 +352,10 @@ def test_more_modes_than_dofs(reference: list[list[float]]) -> None:
     assert_recovered(res, reference)
 
 
-@pytest.mark.parametrize("value", [0.0])
-def test_zero_lift_slope(value: float, reference: list[list[float]]) -> None:
+def test_zero_lift_slope(reference: list[list[float]]) -> None:
     """aero.liftSlope = 0 is inside the declared [0, 20] but the analytic section needs a
     positive slope: refused at initialization with the range (0, 20]."""
-    rec, res = run_bad_then_recover({"aero.liftSlope": value}, "instantiated")
+    rec, res = run_bad_then_recover({"aero.liftSlope": 0.0}, "instantiated")
     assert rec["op"] == ["exit"]
     assert_error(rec, "aero.liftSlope = 0", "(0, 20]")
     assert_recovered(res, reference)
@@ -537,10 +533,6 @@ def test_mach_beyond_tables_is_counted() -> None:
     assert res["ops"][-1]["value"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the FMU counts clamped table look-ups (aero.clampCount) but does not log them yet; "
-    "patch for rotor.c/airfoil.c/model.c do_step (first clamp of each step as LOG_WARNING "
-    "naming Mach, alpha, delta) in the QA report"))
 def test_mach_beyond_tables_logs_warning() -> None:
     """With logging on, the first clamped look-up of a step is logged as a warning naming
     Mach, alpha and delta."""

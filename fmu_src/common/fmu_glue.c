@@ -366,14 +366,15 @@ static int settable(ModelInstance *inst, const char *fname, const VarDesc *v, co
 static int check_number(ModelInstance *inst, const char *fname, const VarDesc *v, int i,
                         const char *name, double x)
 {
+    char lo[32] = "-inf", hi[32] = "inf";
+    if (v->hasMin) snprintf(lo, sizeof lo, "%.17g", v->min);
+    if (v->hasMax) snprintf(hi, sizeof hi, "%.17g", v->max);
     if (!isfinite(x)) {
-        ERR(inst, "%s: %s = %g is not a finite number", fname, name, x);
+        ERR(inst, "%s: %s = %g is not a finite number (allowed range [%s, %s])", fname, name, x,
+            lo, hi);
         return 0;
     }
     if ((v->hasMin && x < v->min) || (v->hasMax && x > v->max)) {
-        char lo[32] = "-inf", hi[32] = "inf";
-        if (v->hasMin) snprintf(lo, sizeof lo, "%.17g", v->min);
-        if (v->hasMax) snprintf(hi, sizeof hi, "%.17g", v->max);
         ERR(inst, "%s: %s = %.17g is out of the allowed range [%s, %s]", fname, name, x, lo, hi);
         return 0;
     }

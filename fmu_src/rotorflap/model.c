@@ -475,7 +475,36 @@ static ModelStatus do_step(ModelInstance *inst, void *data, double t, double h)
         fmu_log(inst, LOG_ERROR, MS_ERROR, "%s", err);
         return MS_ERROR;
     }
+    const RotorOutputs prev = d->out;
     rotor_outputs(&d->rotor, &d->p, &d->in, &d->out);
+    /* never publish a non-finite output with fmi2OK (the state can overflow in the products
+     * of the loads while staying finite); the outputs of the last good step stay */
+    for (size_t k = 0; k < sizeof(VARIABLES) / sizeof(VARIABLES[0]); k++) {
+        const VarDesc *v = &VARIABLES[k];
+        if (v->type != VT_REAL || v->causality != CAUS_OUTPUT) continue;
+        const double *x = (const double *)((const char *)d + v->offset);
+        for (int i = 0; i < v->count; i++) {
+            if (isfinite(x[i])) continue;
+            char name[128];
+            if (v->count > 1) snprintf(name, sizeof name, "%s[%d]", v->name, i + 1);
+            else snprintf(name, sizeof name, "%s", v->name);
+            fmu_log(inst, LOG_ERROR, MS_ERROR,
+                    "the solution diverged in the step to t = %g s: output %s = %g; reduce the "
+                    "step (solver.stepsPerRev) or check the inputs",
+                    d->rotor.time, name, x[i]);
+            d->out = prev;
+            return MS_ERROR;
+        }
+    }
+    if (d->rotor.stepClamps > 0) {
+        const Rotor *r = &d->rotor;
+        fmu_log(inst, LOG_WARNING, MS_WARNING,
+                "aero: %d airfoil look-ups beyond the table in the step to t = %.6g s, held at "
+                "the table edge (aero.clampCount = %d); first: blade %d at r/R = %.3f, "
+                "Mach = %.3f, alpha = %.2f deg, delta = %.2f deg",
+                r->stepClamps, r->time, r->clampCount, r->clampBlade, r->clampR, r->clampMach,
+                r->clampAlpha * 180.0 / PI, r->clampDelta * 180.0 / PI);
+    }
     return MS_OK;
 }
 

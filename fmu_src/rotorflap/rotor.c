@@ -330,7 +330,12 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
             Fz = 0.0;
             Mx = 0.0;
         }
-        if (sl.clamped) sums->clamped++;
+        if (sl.clamped && sums->clamped++ == 0) {
+            sums->clampR = x / R;
+            sums->clampMach = sl.mach;
+            sums->clampAlpha = sl.alpha;
+            sums->clampDelta = 0.0;
+        }
         const double w = r->stW[s];
         for (int k = 0; k < nm; k++)
             f[k] += w * (Fz * sh->q[k][SH_W] + Fy * sh->q[k][SH_V] + Mx * sh->q[k][SH_PHI]);
@@ -374,7 +379,12 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
             ss.deltaDDot = deltadd;
             airfoil_section_loads(&r->airfoil, &r->geomFlap, &ss, &withf);
             double dFz = withf.Fz - base.Fz, dFy = withf.Fy - base.Fy, dMx = withf.Mx - base.Mx;
-            if (withf.clamped) sums->clamped++;
+            if (withf.clamped && sums->clamped++ == 0) {
+                sums->clampR = x / R;
+                sums->clampMach = withf.mach;
+                sums->clampAlpha = withf.alpha;
+                sums->clampDelta = delta;
+            }
             const double w = r->fpW[g];
             for (int k = 0; k < nm; k++)
                 f[k] += w * (dFz * sh->q[k][SH_W] + dFy * sh->q[k][SH_V] + dMx * sh->q[k][SH_PHI]);
@@ -703,9 +713,12 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         zp[i] = bs->z[i] + h * bs->zd[i] + 0.25 * h * h * bs->zdd[i];
         zdp[i] = bs->zd[i] + 0.5 * h * bs->zdd[i];
         /* predictor: accelerations extrapolated linearly from the last two steps, so the
-         * fixed-point iteration starts O(h^2) from its answer */
-        zdd1[i] = bs->hPrev > 0.0 ? bs->zdd[i] + (h / bs->hPrev) * (bs->zdd[i] - bs->zddPrev[i])
-                                  : bs->zdd[i];
+         * fixed-point iteration starts O(h^2) from its answer.  The ratio is capped at 1: after
+         * a tiny partial step (a communication point a few ns off the grid, e.g. libcosim's
+         * integer-ns clock) h / hPrev ~ 1e6 would amplify the round-off of that step's
+         * acceleration into a divergent guess. */
+        const double ratio = bs->hPrev > 0.0 ? fmin(h / bs->hPrev, 1.0) : 0.0;
+        zdd1[i] = bs->zdd[i] + ratio * (bs->zdd[i] - bs->zddPrev[i]);
     }
     if (nz > nm && ns == nm) {
         zdd1[nm] = dPdd;
@@ -791,6 +804,7 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
 
     const double hN = r->hNominal;
     const int ns = n_solve(r, p);
+    r->stepClamps = 0;
     while (r->time < tEnd - 1e-12 * hN) {
         /* next grid point */
         long k1 = r->stepIndex + 1;
@@ -818,15 +832,27 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         }
         BladeAeroSums sums[RF_NB];
         for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, &sums[b]);
-        for (int b = 0; b < RF_NB; b++) r->clampCount += sums[b].clamped;
+        for (int b = 0; b < RF_NB; b++) {
+            if (sums[b].clamped && r->stepClamps == 0) {
+                r->clampBlade = b + 1;
+                r->clampR = sums[b].clampR;
+                r->clampMach = sums[b].clampMach;
+                r->clampAlpha = sums[b].clampAlpha;
+                r->clampDelta = sums[b].clampDelta;
+            }
+            r->stepClamps += sums[b].clamped;
+            r->clampCount += sums[b].clamped;
+        }
         rotor_inflow_update(r, p, in, sums, h);
         rotor_revolution_bookkeeping(r, p, in, sums, p->omega * (t1 - r->t0), h);
         r->time = t1;
         if (onGrid) r->stepIndex = k1;
         /* a partial step that ends exactly where tEnd is: time stays off grid */
+        /* a flap beyond +-2 pi has diverged even while its numbers are still finite */
         for (int b = 0; b < RF_NB; b++)
             for (int i = 0; i < r->nz; i++)
-                if (!isfinite(r->b[b].z[i]) || !isfinite(r->b[b].zd[i])) {
+                if (!isfinite(r->b[b].z[i]) || !isfinite(r->b[b].zd[i]) ||
+                    (i == r->nm && fabs(r->b[b].z[i]) > 2.0 * PI)) {
                     snprintf(err, errlen,
                              "the solution diverged at t = %g s (blade %d, DOF %d); reduce the "
                              "step (solver.stepsPerRev) or check the inputs",

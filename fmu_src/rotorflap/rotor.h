@@ -149,6 +149,9 @@ typedef struct {
     int trimConverged, trimIterations;
     double trimResidual, lastCTsigma, lastB1c, lastB1s;
     int clampCount;
+    /* the last rotor_step: clamped look-ups and the first of them (for a warning) */
+    int stepClamps, clampBlade;
+    double clampR, clampMach, clampAlpha, clampDelta; /* r/R, Mach, rad, rad */
 } Rotor;
 
 /* Builds everything derived from the parameters and sets the initial state.

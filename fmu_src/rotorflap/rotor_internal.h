@@ -12,6 +12,8 @@ typedef struct {
     double torque;    /* -sum Fy * x */
     double hinge;     /* aerodynamic hinge moment, N m */
     int clamped;
+    /* the first clamped look-up: r/R, Mach, angle of attack (rad), flap deflection (rad) */
+    double clampR, clampMach, clampAlpha, clampDelta;
 } BladeAeroSums;
 
 /* modal sum of one shape component */
