@@ -60,9 +60,9 @@ void rotor_default_params(RotorParams *p)
     p->tipLoss = 0.97;
     p->trimMode = 0;
     p->trimTargetCTsigma = 0.075;
-    p->trimGain = 0.7;
+    p->trimGain = 0.5;
     p->trimTolerance = 1e-3;
-    p->trimRevsPerUpdate = 2;
+    p->trimRevsPerUpdate = 1;
     p->stepsPerRev = 360;
     p->maxIterations = 2;
     p->iterTolerance = 1e-6;
@@ -805,7 +805,7 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
     const double hN = r->hNominal;
     const int ns = n_solve(r, p);
     r->stepClamps = 0;
-    while (r->time < tEnd - 1e-12 * hN) {
+    while (r->time < tEnd - 1e-9 * hN) { /* 1e-12 h is below one ulp once t > 8 s */
         /* next grid point */
         long k1 = r->stepIndex + 1;
         double tGrid = r->t0 + k1 * hN;

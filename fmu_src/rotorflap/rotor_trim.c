@@ -49,17 +49,70 @@ void rotor_inflow_update(Rotor *r, const RotorParams *p, const RotorInputs *in,
     }
 }
 
-/* Lock number and flapping-frequency based trim Jacobian (rigid blade). */
-static void trim_update(Rotor *r, const RotorParams *p, const RotorInputs *in)
+/*
+ * Trim Jacobian of the rigid articulated blade (hinge at the root, flap
+ * frequency nu from the first flap mode, Lock number gamma, hub-plane
+ * harmonic balance, docs/TRIM.md).  The flapping equation, ' = d/dpsi,
+ *   beta'' + g8 (1 + 4/3 mu s) beta' + (nu^2 + gamma (mu c/6 + mu^2 s c/4)) beta
+ *        = gamma (theta (1/8 + mu s/3 + mu^2 s^2/4) - lambda (1/6 + mu s/4)) + ...,
+ * s = sin(psi), c = cos(psi), g8 = gamma/8, is projected onto 1, cos, sin
+ * (Galerkin over psi) with beta = beta0 + beta1c c + beta1s s; the thrust
+ *   CT/sigma = (a/2) <theta (1/3 + mu s + mu^2 s^2) - (1/2 + mu s)(lambda + mu beta c)
+ *              - (1/3 + mu s/2) beta'>
+ * and the inflow lambda(CT) of momentum theory close the loop.  Returns
+ * J[i][j] = d y_i / d x_j, y = (CT/sigma, beta1c, beta1s), x = (theta0,
+ * theta1c, theta1s).  Quadrature over psi with 72 points (exact for the
+ * trigonometric polynomials involved).
+ */
+#define TRIM_NPSI 72
+
+static int solve3(double A[3][3], double b[3])
 {
-    const double R = p->radius;
+    /* Gaussian elimination with partial pivoting; b is overwritten by the solution */
+    for (int k = 0; k < 3; k++) {
+        int piv = k;
+        for (int i = k + 1; i < 3; i++)
+            if (fabs(A[i][k]) > fabs(A[piv][k])) piv = i;
+        if (fabs(A[piv][k]) < 1e-300) return 1;
+        if (piv != k) {
+            for (int j = 0; j < 3; j++) {
+                double t = A[k][j];
+                A[k][j] = A[piv][j];
+                A[piv][j] = t;
+            }
+            double t = b[k];
+            b[k] = b[piv];
+            b[piv] = t;
+        }
+        for (int i = k + 1; i < 3; i++) {
+            double f = A[i][k] / A[k][k];
+            for (int j = k; j < 3; j++) A[i][j] -= f * A[k][j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (int k = 2; k >= 0; k--) {
+        for (int j = k + 1; j < 3; j++) b[k] -= A[k][j] * b[j];
+        b[k] /= A[k][k];
+    }
+    return 0;
+}
+
+static void trim_jacobian(const Rotor *r, const RotorParams *p, const RotorInputs *in,
+                          double J[3][3])
+{
+    const double R = p->radius, e = p->blade.rootOffset;
     double Ib = 0.0;
     for (int s = 0; s < p->nStations; s++) {
-        double x = r->stX[s] - p->blade.rootOffset;
+        double x = r->stX[s] - e;
         Ib += r->stProps[s].mass * x * x * r->stW[s];
     }
-    const double a = (r->airfoil.model == AIRFOIL_ANALYTIC) ? r->airfoil.liftSlope : 5.73;
-    const double gam = p->rho * a * p->chord * pow(R, 4) / fmax(Ib, 1e-9);
+    double a = (r->airfoil.model == AIRFOIL_ANALYTIC) ? r->airfoil.liftSlope : 5.73;
+    {
+        /* Prandtl-Glauert at three-quarter radius (both section models are compressible) */
+        double m75 = fmin(0.9, 0.75 * p->omega * R / p->soundSpeed);
+        a /= sqrt(1.0 - m75 * m75);
+    }
+    const double gam = p->rho * a * p->chord * pow(R, 4) / fmax(Ib, 1e-12);
     double nu2 = 1.0;
     for (int k = 0; k < r->nm; k++)
         if (r->modal.type[k] == MODE_FLAP) {
@@ -67,21 +120,89 @@ static void trim_update(Rotor *r, const RotorParams *p, const RotorInputs *in)
             break;
         }
     const double mu = in->advanceRatio;
-    const double g = gam / 8.0, dlt = nu2 - 1.0;
-    /* flapping response to cyclic: [dlt g; -g dlt][b1c; b1s] = g [th1c; th1s (1 + 1.5 mu^2)...] */
-    const double det = dlt * dlt + g * g;
-    /* d(b1c,b1s)/d(th1c,th1s) = inv([[dlt, g],[-g, dlt]]) * g */
-    double J11 = g * dlt / det, J12 = -g * g / det;
-    double J21 = g * g / det, J22 = g * dlt / det;
-    const double dCTs = a / 6.0 * (1.0 + 1.5 * mu * mu) * 0.5; /* inflow roughly halves it */
-    const double ctsErr = r->lastCTsigma - p->trimTargetCTsigma;
-    r->theta0 -= p->trimGain * ctsErr / dCTs;
-    /* solve J [d1c d1s] = -[b1c b1s] */
-    const double dj = J11 * J22 - J12 * J21;
-    double d1c = -(J22 * r->lastB1c - J12 * r->lastB1s) / dj;
-    double d1s = -(-J21 * r->lastB1c + J11 * r->lastB1s) / dj;
-    r->theta1c += p->trimGain * d1c;
-    r->theta1s += p->trimGain * d1s;
+    /* Galerkin matrices: A beta = gam (Bth theta + Bl lambda) */
+    double A[3][3] = {{0}}, Bth[3][3] = {{0}}, Bl[3] = {0};
+    /* thrust: CTs = (a/2)(cth . theta + cb . beta + cl lambda) */
+    double cth[3] = {0}, cb[3] = {0};
+    const double cl = -0.5;
+    for (int n = 0; n < TRIM_NPSI; n++) {
+        const double psi = 2.0 * PI * n / TRIM_NPSI, s = sin(psi), c = cos(psi);
+        const double w = 1.0 / TRIM_NPSI;
+        const double phi[3] = {1.0, c, s}, dphi[3] = {0.0, -s, c}, ddphi[3] = {0.0, -c, -s};
+        const double test[3] = {1.0, 2.0 * c, 2.0 * s};
+        const double damp = gam / 8.0 * (1.0 + 4.0 / 3.0 * mu * s);
+        const double stiff = nu2 + gam * (mu * c / 6.0 + mu * mu * s * c / 4.0);
+        const double fth = 1.0 / 8.0 + mu * s / 3.0 + mu * mu * s * s / 4.0;
+        const double fl = -(1.0 / 6.0 + mu * s / 4.0);
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) {
+                A[i][j] += w * test[i] * (ddphi[j] + damp * dphi[j] + stiff * phi[j]);
+                Bth[i][j] += w * test[i] * gam * fth * phi[j];
+            }
+            Bl[i] += w * test[i] * gam * fl;
+        }
+        for (int j = 0; j < 3; j++) {
+            cth[j] += w * phi[j] * (1.0 / 3.0 + mu * s + mu * mu * s * s);
+            cb[j] += w * (-(0.5 + mu * s) * mu * c * phi[j] - (1.0 / 3.0 + mu * s / 2.0) * dphi[j]);
+        }
+    }
+    /* flapping per unit control and per unit inflow */
+    double dbdth[3][3], dbdl[3];
+    for (int j = 0; j < 3; j++) {
+        double A2[3][3], b[3];
+        memcpy(A2, A, sizeof(A2));
+        for (int i = 0; i < 3; i++) b[i] = Bth[i][j];
+        if (solve3(A2, b)) b[0] = b[1] = b[2] = 0.0;
+        for (int i = 0; i < 3; i++) dbdth[i][j] = b[i];
+    }
+    {
+        double A2[3][3], b[3];
+        memcpy(A2, A, sizeof(A2));
+        for (int i = 0; i < 3; i++) b[i] = Bl[i];
+        if (solve3(A2, b)) b[0] = b[1] = b[2] = 0.0;
+        for (int i = 0; i < 3; i++) dbdl[i] = b[i];
+    }
+    /* thrust per unit control (flapping included) and per unit inflow */
+    double gth[3], gl = cl;
+    for (int j = 0; j < 3; j++) {
+        gth[j] = cth[j];
+        for (int i = 0; i < 3; i++) gth[j] += cb[i] * dbdth[i][j];
+    }
+    for (int i = 0; i < 3; i++) gl += cb[i] * dbdl[i];
+    for (int j = 0; j < 3; j++) gth[j] *= 0.5 * a;
+    gl *= 0.5 * a;
+    /* inflow feedback: lambda = mu tan(alpha) + CT / (2 sqrt(mu^2 + lambda^2)) */
+    const double ct = fmax(r->lastCTsigma, 0.0) * r->sigma;
+    const double lam = inflow_momentum(ct, mu, in->shaftAngle);
+    const double V = fmax(sqrt(mu * mu + lam * lam), 1e-3);
+    const double dldct = (p->rho > 0.0) ? 1.0 / (2.0 * V * (1.0 + ct * lam / (2.0 * V * V * V)))
+                                         : 0.0;
+    /* CTs = gth theta + gl lambda(sigma CTs)  ->  dCTs/dtheta = gth / (1 - gl sigma dl/dCT) */
+    const double fb = 1.0 - gl * r->sigma * dldct;
+    for (int j = 0; j < 3; j++) {
+        const double dct = gth[j] / fb;
+        const double dl = dldct * r->sigma * dct;
+        J[0][j] = dct;
+        J[1][j] = dbdth[1][j] + dbdl[1] * dl;
+        J[2][j] = dbdth[2][j] + dbdl[2] * dl;
+    }
+}
+
+/* One Newton step on the controls (relaxed by trim.gain, limited to 3 deg per control). */
+static void trim_update(Rotor *r, const RotorParams *p, const RotorInputs *in)
+{
+    double J[3][3];
+    trim_jacobian(r, p, in, J);
+    memcpy(r->trimJ, J, sizeof(J));
+    double dx[3] = {-(r->lastCTsigma - p->trimTargetCTsigma), -r->lastB1c, -r->lastB1s};
+    if (solve3(J, dx)) return;
+    const double lim = 3.0 * PI / 180.0;
+    double big = 0.0;
+    for (int i = 0; i < 3; i++) big = fmax(big, fabs(dx[i]));
+    const double scale = p->trimGain * (big > lim ? lim / big : 1.0);
+    r->theta0 += scale * dx[0];
+    r->theta1c += scale * dx[1];
+    r->theta1s += scale * dx[2];
     r->trimIterations++;
 }
 
@@ -108,12 +229,16 @@ void rotor_revolution_bookkeeping(Rotor *r, const RotorParams *p, const RotorInp
         if (p->trimMode == 1) {
             double res = fmax(fabs(r->lastCTsigma / p->trimTargetCTsigma - 1.0),
                               fmax(fabs(r->lastB1c), fabs(r->lastB1s)) / (PI / 180.0) * 1e-2);
+            /* converged: this and the previous revolution within the tolerance (a single
+             * revolution can dip below it while a transient passes through zero) */
+            r->trimConverged = res < p->trimTolerance && r->trimResidual < p->trimTolerance;
             r->trimResidual = res;
-            r->trimConverged = res < p->trimTolerance;
             r->revInTrimBlock++;
             if (r->revInTrimBlock >= p->trimRevsPerUpdate) {
                 r->revInTrimBlock = 0;
-                if (!r->trimConverged) trim_update(r, p, in);
+                /* correct down to a quarter of the tolerance, so that the converged state
+                 * keeps a margin against the slowly decaying transients */
+                if (res >= 0.25 * p->trimTolerance) trim_update(r, p, in);
             }
         }
     }

@@ -1,0 +1,98 @@
+"""RotorFlap.fmu wind-tunnel trim (trim.mode = 1): collective to trim.targetCTsigma, cyclic to
+zero first-harmonic tip flapping (the paper's trim procedure, reference
+000_82305b99d9595b9c.txt: "trimming to the prescribed thrust level with zero first harmonic
+blade flapping"), MD-900 defaults, at the paper's Table 4 flight conditions (mu, shaft angle,
+C_T/sigma = 0.075) and at its correlation condition (mu = 0.2, 3.5 deg aft, 0.0774).
+
+Independent answer: the trim targets themselves, checked on the FMU's output time histories
+(mean rotor.CTsigma over the last revolution; first harmonics of blade.tipFlap by a
+least-squares fit), not on the trim's own bookkeeping. Algorithm and the measured
+revolutions-to-converge table: docs/TRIM.md.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from rotor_sim import REV, RotorSim
+
+NC = 90          # samples per revolution (a multiple of Nb: exact means of 5k/rev content)
+MAX_REVS = 30    # measured 12-20 revolutions (docs/TRIM.md)
+HOLD_REVS = 4    # it must stay converged afterwards
+R, E = 5.1816, 0.25908
+
+TABLE4 = [(0.05, 0.5), (0.10, 1.1), (0.15, 2.6), (0.20, 4.9), (0.25, 6.9), (0.30, 8.8),
+          (0.35, 10.9)]
+DEFAULT_MU = {0.05, 0.20, 0.35}
+CASES = [
+    pytest.param(mu, shaft, 0.075, id=f"mu{mu:.2f}",
+                 marks=() if mu in DEFAULT_MU else pytest.mark.slow)
+    for mu, shaft in TABLE4
+] + [pytest.param(0.20, -3.5, 0.0774, id="mdart_baseline_3.5deg_aft")]
+
+
+def _trim(mu: float, shaft_deg: float, target: float) -> tuple[int, dict[str, float]]:
+    params = {"trim.mode": 1, "trim.targetCTsigma": target, "flight.advanceRatio": mu,
+              "flight.shaftAngle": math.radians(shaft_deg)}
+    with RotorSim(params) as sim:
+        sim.initialize()
+        tol = sim.get("trim.tolerance")
+        converged_at = None
+        for _ in range(MAX_REVS):
+            sim.run(sim.time + REV, REV / NC, [])
+            if sim.get("trim.converged"):
+                converged_at = int(sim.get("rotor.revolutions"))
+                break
+        assert converged_at is not None, (
+            f"no trim within {MAX_REVS} revolutions: residual {sim.get('trim.residual')}")
+        assert sim.get("trim.residual") < tol
+        for _ in range(HOLD_REVS):
+            res = sim.run(sim.time + REV, REV / NC,
+                          ["rotor.CTsigma", "blade.tipFlap", "rotor.azimuth"])
+            assert sim.get("trim.converged"), sim.get("trim.residual")
+            assert sim.get("trim.residual") < tol
+        psi = res["rotor.azimuth"]
+        beta = res["blade.tipFlap"] / (R - E)
+        fit = np.linalg.lstsq(np.column_stack([np.ones_like(psi), np.cos(psi), np.sin(psi)]),
+                              beta, rcond=None)[0]
+        out = {"CTsigma": float(np.mean(res["rotor.CTsigma"])), "beta1c": float(fit[1]),
+               "beta1s": float(fit[2]), "tol": tol,
+               "collective": sim.get("trim.collective"),
+               "iterations": sim.get("trim.iterations")}
+    return converged_at, out
+
+
+@pytest.mark.parametrize("mu,shaft_deg,target", CASES)
+def test_wind_tunnel_trim_converges(mu: float, shaft_deg: float, target: float) -> None:
+    """Trim converges (trim.converged, trim.residual < trim.tolerance = 1e-3) within 30
+    revolutions and stays converged; the output histories meet the targets: mean C_T/sigma
+    within 0.1 % of the target, first-harmonic tip flapping below 0.1 deg (the residual's
+    scaling, trim.tolerance description). Measured: 12-20 revolutions (docs/TRIM.md)."""
+    n, out = _trim(mu, shaft_deg, target)
+    assert n <= MAX_REVS
+    assert abs(out["CTsigma"] / target - 1.0) < out["tol"], out
+    assert max(abs(out["beta1c"]), abs(out["beta1s"])) < math.radians(0.1), out
+    # a sane trim: positive collective below 25 deg (Table 4 thrust, MD-900)
+    assert 0.0 < out["collective"] < math.radians(25.0), out
+
+
+def test_long_run_stays_finite() -> None:
+    """A long run (trim and vibration-control studies run hundreds of revolutions): 110
+    revolutions (16.8 s) at the MD-900 defaults, mu = 0.2, fixed controls, 90 communication
+    steps per revolution; the hub loads stay finite and the steady state periodic (the
+    5/rev vertical shear of the last two revolutions agrees to 1e-6). Regression test: with
+    the acceleration predictor of a11569d the run diverged at t = 16.0 s (a ~1e-15 s step at
+    the end of a communication step, then h / hPrev ~ 1e11 in the predictor; docs/TRIM.md)."""
+    params = {"flight.advanceRatio": 0.2, "flight.shaftAngle": math.radians(4.9),
+              "control.collective": math.radians(15.7),
+              "control.lateralCyclic": math.radians(1.6),
+              "control.longitudinalCyclic": math.radians(-3.7)}
+    with RotorSim(params) as sim:
+        sim.initialize()
+        res = sim.run(110 * REV, REV / NC, ["hub.force[3]"])
+    fz = res["hub.force[3]"]
+    assert np.all(np.isfinite(fz))
+    a = [abs(np.fft.rfft(fz[-k * NC:len(fz) - (k - 1) * NC or None])[5]) for k in (1, 2)]
+    assert abs(a[0] / a[1] - 1.0) < 1e-6, a
