@@ -19,7 +19,8 @@ from __future__ import annotations
 import ctypes
 import math
 import os
-from pathlib import Path
+
+from rotorflap_fmu.paths import lib_path
 
 C81_MAX_ALPHA = 128
 C81_MAX_MACH = 16
@@ -123,28 +124,6 @@ _SIZES = {
 }
 
 
-def _find_library() -> Path:
-    try:
-        from rotorflap_fmu import lib_path
-    except ImportError:  # package __init__ not importable: developer fallback
-        lib_path = None
-    if lib_path is not None:
-        try:
-            return Path(lib_path("rfphys"))
-        except FileNotFoundError:
-            if not os.environ.get("ROTORFLAP_LIB_DIR"):
-                raise
-    libdir = os.environ.get("ROTORFLAP_LIB_DIR")
-    if libdir:
-        for name in ("librfphys.so", "librfphys.dylib", "rfphys.dll"):
-            cand = Path(libdir) / name
-            if cand.exists():
-                return cand
-    raise FileNotFoundError(
-        "librfphys not found: build the project (pip install .) or set ROTORFLAP_LIB_DIR"
-    )
-
-
 _LIB: ctypes.CDLL | None = None
 
 
@@ -153,7 +132,7 @@ def library() -> ctypes.CDLL:
     global _LIB
     if _LIB is not None:
         return _LIB
-    lib = ctypes.CDLL(str(_find_library()))
+    lib = ctypes.CDLL(str(lib_path("rfphys")))
     P = ctypes.POINTER
     lib.airfoil_struct_size.argtypes = [ctypes.c_int]
     lib.airfoil_struct_size.restype = ctypes.c_size_t

@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rotorflap_fmu.paths import lib_path
+
 # capacities, mirrored from fmu_src/rotorflap/rf_limits.h (checked via struct sizes)
 MAX_ELEMENTS = 40
 MAX_MODES = 16
@@ -93,22 +95,6 @@ class BladeError(ValueError):
     """Raised with the library's message (parameter, value, allowed range)."""
 
 
-def _find_library() -> Path:
-    try:
-        from rotorflap_fmu import lib_path
-    except ImportError:  # package __init__ not available: developer fallback
-        libdir = os.environ.get("ROTORFLAP_LIB_DIR")
-        if libdir:
-            for name in ("librfphys.so", "librfphys.dylib", "rfphys.dll"):
-                cand = Path(libdir) / name
-                if cand.exists():
-                    return cand
-        raise FileNotFoundError(
-            "librfphys not found: build the project (pip install .) or set ROTORFLAP_LIB_DIR"
-        ) from None
-    return Path(lib_path("rfphys"))
-
-
 _LIB: ctypes.CDLL | None = None
 
 
@@ -117,7 +103,7 @@ def library() -> ctypes.CDLL:
     global _LIB
     if _LIB is not None:
         return _LIB
-    lib = ctypes.CDLL(str(_find_library()))
+    lib = ctypes.CDLL(str(lib_path("rfphys")))
     err_t = ctypes.c_char_p
     size_t = ctypes.c_size_t
     lib.blade_props_read_csv.argtypes = [

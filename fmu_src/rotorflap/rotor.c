@@ -235,13 +235,6 @@ typedef struct {
     double fpFz[RF_FLAP_POINTS], fpMx[RF_FLAP_POINTS];
 } BladeAeroDist;
 
-static double inflow_local(const Rotor *r, const RotorParams *p, const RotorInputs *in, double rR,
-                           double psi)
-{
-    (void)p;
-    (void)in;
-    return inflow_at(&r->inflow, rR, psi);
-}
 
 /* the elastic-axis kinematics a section's aerodynamics needs, in one pass over the modes */
 typedef struct {
@@ -266,6 +259,28 @@ static inline void section_kin(const BladeShape *sh, const double *z, const doub
     }
     k->u = u; k->vd = vd; k->v1 = v1; k->wd = wd; k->wdd = wdd; k->w1 = w1;
     k->phi = ph; k->phid = phd; k->phidd = phdd;
+}
+
+/* Air velocities and section motion at radius x (see docs/ROTOR.md) into ss; rho, sound
+ * speed and the flap fields of ss are left as they are.  The plunge velocity is carried by
+ * UP only: eq. 21's C_hh (-w') U_t has the coefficient of C_ha (-U_t U_p), so hDot = 0. */
+static void section_state(const Rotor *r, const RotorParams *p, const BladeShape *sh, double x,
+                          double builtInPitch, const double *z, const double *zd,
+                          const double *zdd, double psi, double sinp, double cosp, double VR,
+                          double th, double thd, double thdd, SectionState *ss)
+{
+    const double Om = p->omega, R = p->radius;
+    SectionKin kn;
+    section_kin(sh, z, zd, zdd, r->nm, &kn);
+    const double lam = inflow_at(&r->inflow, x / R, psi);
+    ss->UT = Om * (x + kn.u) + VR * sinp + kn.vd + kn.v1 * VR * cosp;
+    ss->UP = lam * Om * R + kn.wd + (kn.w1 + p->precone) * VR * cosp;
+    ss->UR = VR * cosp;
+    ss->theta = th + builtInPitch + kn.phi;
+    ss->thetaDot = thd + kn.phid;
+    ss->thetaDDot = thdd + kn.phidd;
+    ss->hDot = 0.0;
+    ss->hDDot = kn.wdd;
 }
 
 /* Generalized forces f (size nz) on blade b at azimuth psi from aerodynamics
@@ -311,19 +326,8 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
     for (int s = 0; s < p->nStations; s++) {
         const BladeShape *sh = &r->stShape[s];
         const double x = r->stX[s];
-        SectionKin kn;
-        section_kin(sh, z, zd, zdd, nm, &kn);
-        const double u = kn.u, vd = kn.vd, v1 = kn.v1, wd = kn.wd, wdd = kn.wdd;
-        const double w1 = kn.w1 + p->precone, phi = kn.phi, phid = kn.phid, phidd = kn.phidd;
-        const double lam = inflow_local(r, p, in, x / R, psi);
-        ss.UT = Om * (x + u) + VR * sinp + vd + v1 * VR * cosp;
-        ss.UP = lam * Om * R + wd + w1 * VR * cosp;
-        ss.UR = VR * cosp;
-        ss.theta = th + r->stTheta[s] + phi;
-        ss.thetaDot = thd + phid;
-        ss.thetaDDot = thdd + phidd;
-        ss.hDot = 0.0; /* the plunge velocity is already in UP */
-        ss.hDDot = wdd;
+        section_state(r, p, sh, x, r->stTheta[s], z, zd, zdd, psi, sinp, cosp, VR, th, thd, thdd,
+                      &ss);
         airfoil_section_loads(&r->airfoil, &r->geom, &ss, &sl);
         double Fz = sl.Fz, Fy = sl.Fy, Mx = sl.Mx;
         if (x > p->tipLoss * R) { /* tip loss: no lift outboard of B R, drag kept */
@@ -356,20 +360,9 @@ static void blade_forcing(const Rotor *r, const RotorParams *p, const RotorInput
         for (int g = 0; g < RF_FLAP_POINTS; g++) {
             const BladeShape *sh = &r->fpShape[g];
             const double x = r->fpX[g];
-            SectionKin kn;
-            section_kin(sh, z, zd, zdd, nm, &kn);
-            const double u = kn.u, vd = kn.vd, v1 = kn.v1, wd = kn.wd, wdd = kn.wdd;
-            const double w1 = kn.w1 + p->precone, phi = kn.phi, phid = kn.phid, phidd = kn.phidd;
-            const double lam = inflow_local(r, p, in, x / R, psi);
             SectionLoads base, withf;
-            ss.UT = Om * (x + u) + VR * sinp + vd + v1 * VR * cosp;
-            ss.UP = lam * Om * R + wd + w1 * VR * cosp;
-            ss.UR = VR * cosp;
-            ss.theta = th + r->fpTheta[g] + phi;
-            ss.thetaDot = thd + phid;
-            ss.thetaDDot = thdd + phidd;
-            ss.hDot = 0.0; /* in UP already (eq. 21's C_hh (-w') U_t equals C_ha (-U_t U_p)) */
-            ss.hDDot = wdd;
+            section_state(r, p, sh, x, r->fpTheta[g], z, zd, zdd, psi, sinp, cosp, VR, th, thd,
+                          thdd, &ss);
             ss.delta = 0.0;
             ss.deltaDot = 0.0;
             ss.deltaDDot = 0.0;
