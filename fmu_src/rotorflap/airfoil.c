@@ -59,6 +59,7 @@ size_t airfoil_struct_size(int which)
 
 static double wrap_pi(double a)
 {
+    if (a >= -M_PI && a < M_PI) return a; /* the usual case, without fmod */
     a = fmod(a + M_PI, 2.0 * M_PI);
     if (a < 0.0) a += 2.0 * M_PI;
     return a - M_PI;

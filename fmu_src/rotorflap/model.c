@@ -171,7 +171,7 @@ static const VarDesc VARIABLES[] = {
          "revolutions between trim control updates"),
     IPAR("solver.stepsPerRev", VR_STEPS, p.stepsPerRev, 360, LIM(36, 7200),
          "internal integration steps per revolution (fixed azimuth grid)"),
-    IPAR("solver.maxIterations", VR_MAXIT, p.maxIterations, 2, LIM(1, 50),
+    IPAR("solver.maxIterations", VR_MAXIT, p.maxIterations, 1, LIM(1, 50),
          "fixed-point iterations on the aerodynamic forcing per step"),
     PAR("solver.tolerance", VR_ITTOL, p.iterTolerance, NULL, NULL, 1e-6, LIM(0.0, 1.0),
         "relative convergence tolerance of the fixed-point iteration"),

@@ -64,7 +64,7 @@ void rotor_default_params(RotorParams *p)
     p->trimTolerance = 1e-3;
     p->trimRevsPerUpdate = 1;
     p->stepsPerRev = 360;
-    p->maxIterations = 2;
+    p->maxIterations = 1;
     p->iterTolerance = 1e-6;
     p->nGauges = 0;
 }
@@ -272,7 +272,10 @@ static void section_state(const Rotor *r, const RotorParams *p, const BladeShape
     const double Om = p->omega, R = p->radius;
     SectionKin kn;
     section_kin(sh, z, zd, zdd, r->nm, &kn);
-    const double lam = inflow_at(&r->inflow, x / R, psi);
+    /* inflow_at() without its sin/cos (the azimuth's are known): same linear distribution */
+    (void)psi;
+    const double lam =
+        r->inflow.lambda0 + (x / R) * (r->inflow.lambdaC * cosp + r->inflow.lambdaS * sinp);
     ss->UT = Om * (x + kn.u) + VR * sinp + kn.vd + kn.v1 * VR * cosp;
     ss->UP = lam * Om * R + kn.wd + (kn.w1 + p->precone) * VR * cosp;
     ss->UR = VR * cosp;
