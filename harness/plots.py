@@ -140,6 +140,8 @@ def _panel3(
         axs[1].plot(xs, [r["control_hpp_deg"] for r in rs], "o-", label=lab)
         axs[2].plot(xs, [r.get("actuation_power_peak_W", np.nan) for r in rs], "o-", label=lab)
     axs[0].set_ylabel("objective J" if j_absolute else "J controlled / J uncontrolled")
+    if j_absolute:
+        axs[0].set_yscale("log")  # J spans orders of magnitude over forward speed
     axs[1].set_ylabel("control input\nhalf peak-to-peak, deg")
     axs[2].set_ylabel("actuation power (peak), W")
     axs[2].set_xlabel(xlabel)
