@@ -97,8 +97,10 @@ def _bad_frames(h: Codec) -> dict[str, can.Message]:
     }
     # out of range (counter 3 = next in sequence after "fresh"): a correctly protected frame whose raw command is beyond the DBC limit (0.2618 rad)
     msg = h.by_name["ACT_CMD_B1"]
-    raw = bytearray(msg.encode({"CRC": 0, "Counter": 0, "ActuatorCmd": 0.0, "HingeMomentCmd": 0.0}))
-    raw[2:4] = int(0.4 / 2e-5).to_bytes(2, "little", signed=True)
+    zero = {s.name: 0 for s in msg.signals}
+    raw = bytearray(
+        msg.encode({**zero, "ActuatorCmd": int(0.4 / 2e-5)}, scaling=False, strict=False)
+    )
     from harness.can import e2e
 
     out["range"] = can.Message(

@@ -16,7 +16,9 @@ def test_database_has_every_required_message() -> None:
     for i in range(1, 6):
         assert f"ACT_CMD_B{i}" in names and f"ACT_FB_B{i}" in names
         cmd = db.get_message_by_name(f"ACT_CMD_B{i}")
-        assert {"ActuatorCmd", "HingeMomentCmd"} <= {s.name for s in cmd.signals}
+        assert {"ActuatorCmd", "HingeMomentCmd", "HingeStiffness", "HingeDamping"} <= {
+            s.name for s in cmd.signals
+        }
         fb = db.get_message_by_name(f"ACT_FB_B{i}")
         assert {"FlapAngle", "ActuatorAngle", "Status"} <= {s.name for s in fb.signals}
     assert {"HEARTBEAT_HARNESS", "BENCH_STATUS", "BENCH_CTRL"} <= names
@@ -71,9 +73,9 @@ def test_bus_load_below_limit_for_classic_and_fd() -> None:
     fd = bus_load(loop_hz=500, bitrate=500e3, fd=True, data_bitrate=2e6)
     assert 0.5 < classic.load < 0.70
     assert fd.load < classic.load < 0.70
-    # hand count: 5 x 6-byte (115 bit) + 5 x 7-byte (125 bit) frames per 2 ms period
+    # hand count: 5 x 8-byte (135 bit) + 5 x 7-byte (125 bit) frames per 2 ms period
     assert classic.load == pytest.approx(
-        (5 * 115 + 5 * 125) * 500 / 1e6 + 3 * 1350e-6 + 950e-6 + 95e-6, rel=1e-9
+        (5 * 135 + 5 * 125) * 500 / 1e6 + 3 * 1350e-6 + 950e-6 + 95e-6, rel=1e-9
     )
     with pytest.raises(ValueError, match="bus load"):
         check_bus_load(1000, 1e6, False, 2e6)

@@ -94,3 +94,29 @@ def test_rx_direction_faults() -> None:
     assert m is not None and rx.check(m).kind == "crc" and fb.injected["corrupt"] == 1
     fb.shutdown()
     a.shutdown()
+
+
+def test_length_fault_keeps_frames_valid() -> None:
+    """A classic CAN frame has at most 8 data bytes (ISO 11898-1): the 8-byte ACT_CMD frame is
+    always shortened, never padded to 9; a 7-byte ACT_FB frame is padded to 8 or shortened to 6;
+    a CAN FD frame of 8 bytes grows to the next FD length, 12."""
+    a, b = _pair()
+    fb = FaultyBus(a, [FaultSpec(kind="length", probability=1.0, seed=7)])
+    cmd, fdb = Codec("HARNESS"), Codec("BENCH")
+    fd = Codec("HARNESS", fd=True)
+    try:
+        for _ in range(20):
+            fb.send(cmd.encode("ACT_CMD_B1", ActuatorCmd=0.0, HingeMomentCmd=0.0))
+        for _ in range(20):
+            fb.send(fdb.encode("ACT_FB_B1", FlapAngle=0.0, ActuatorAngle=0.0))
+        for _ in range(20):
+            fb.send(fd.encode("ACT_CMD_B2", ActuatorCmd=0.0, HingeMomentCmd=0.0))
+        lengths: dict[int, set[int]] = {}
+        while (m := b.recv(0.05)) is not None:
+            lengths.setdefault(m.arbitration_id, set()).add(len(m.data))
+    finally:
+        fb.shutdown()
+        b.shutdown()
+    assert lengths[0x101] == {7}
+    assert lengths[0x181] == {6, 8}
+    assert lengths[0x102] <= {7, 12} and 12 in lengths[0x102]

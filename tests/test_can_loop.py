@@ -8,6 +8,7 @@ import uuid
 from pathlib import Path
 
 import can
+import numpy as np
 import pytest
 
 from harness.can.bridge import run
@@ -103,40 +104,75 @@ def test_fmu_simulation_side(tmp_path: Path) -> None:
     assert rep["frames"]["rx_by_id"].get("0x181", 0) > 0.9 * rep["ticks"]
 
 
-@pytest.mark.slow
-@pytest.mark.hil
-def test_fmu_hil_reproduces_fmu_coupled_model(tmp_path: Path) -> None:
-    """The FMU in HIL mode (flap.model = 3) + ideal bench with the FMU's actuator parameters vs
-    the same FMU's all-software coupled model (flap.model = 1), Fig. 5 input, mu = 0.2."""
-    import numpy as np
+# FMU in HIL mode vs its own coupled model (docs/HIL.md, "FMU in the loop"): the start-up
+# transient (the first revolution) carries the blade/flap inertial coupling that the bench does
+# not model; from the second revolution on the error is the 500 Hz sampling of the load.
+TOL_FMU_DEG = 0.25
+TOL_FMU_STEADY_DEG = 0.08
 
+
+def _fmu_hil_vs_coupled(overrides: dict, tmp_path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Run the FMU in HIL mode (flap.model = 3) on the ideal bench with the FMU's actuator
+    parameters; return (report, |delta_f,HIL - delta_f,coupled| in deg per aligned sample and
+    blade, revolutions per tick).  Reference: the same FMU's coupled blade/actuator/flap model
+    (flap.model = 1, harness.can.sim.fmu_coupled_reference), Fig. 5 input, mu = 0.2."""
     from harness.can.sim import FmuSimulation, default_fmu_path, fmu_coupled_reference
 
     if not default_fmu_path().is_file():
         pytest.skip(f"RotorFlap.fmu not built ({default_fmu_path()})")
-    cfg = load_config(
-        REPO / "scenarios" / "hil_ideal.toml",
-        {
-            "bus.interface": "virtual",
-            "bus.channel": f"hil-{uuid.uuid4().hex}",
-            "loop.revolutions": 5,
-            "sim.kind": "fmu",
-        },
-    )
+    cfg = load_config(REPO / "scenarios" / "hil_ideal.toml", {"sim.kind": "fmu", **overrides})
     sim = FmuSimulation(cfg.sim, cfg.period)
     vr = sim.vr
     cfg.bench.flap_inertia = sim.flap_inertia()
     cfg.bench.stiffness = float(sim.fmu.getReal([vr["actuator.stiffness"]])[0])
     cfg.bench.damping = float(sim.fmu.getReal([vr["actuator.damping"]])[0])
     rep = run(cfg, tmp_path, sim=sim)
-    assert rep["status"] == "completed"
+    assert rep["status"] == "completed", rep["status"]
     n = rep["ticks"]
     ref = fmu_coupled_reference(cfg.sim, cfg.period, n)
     data = np.genfromtxt(tmp_path / "feedback_aligned.csv", delimiter=",", skip_header=1)
     k = np.rint(data[:, 0] / cfg.period).astype(int)
+    assert len(k) > 0.98 * (n - 1)  # lock-step: every command answered
+    assert np.degrees(np.abs(ref)).max() > 2.0  # the comparison is not of two zeros
     err = np.degrees(np.abs(data[:, 1:6] - ref[k - 1]))
-    assert len(k) > 0.95 * (n - 1)
-    assert np.nanmax(err) < 0.2, np.nanmax(err)
+    rev = k * cfg.period * cfg.sim.omega / (2.0 * np.pi)
+    # the bench applied the FMU's hinge stiffness (feed-forward), not zero
+    ts = np.genfromtxt(tmp_path / "timeseries.csv", delimiter=",", names=True)
+    assert ts["hinge_stiffness_1"].min() > 30.0
+    return rep, err, rev
+
+
+@pytest.mark.slow
+@pytest.mark.hil
+def test_fmu_hil_reproduces_fmu_coupled_model(tmp_path: Path) -> None:
+    """In-process virtual bus, 5 revolutions."""
+    _, err, rev = _fmu_hil_vs_coupled(
+        {
+            "bus.interface": "virtual",
+            "bus.channel": f"hil-{uuid.uuid4().hex}",
+            "loop.revolutions": 5,
+        },
+        tmp_path,
+    )
+    print(
+        "FMU HIL vs coupled, virtual: max", np.nanmax(err), "after rev 1", np.nanmax(err[rev > 1])
+    )
+    assert np.nanmax(err) < TOL_FMU_DEG, np.nanmax(err)
+    assert np.nanmax(err[rev > 1]) < TOL_FMU_STEADY_DEG, np.nanmax(err[rev > 1])
+
+
+@pytest.mark.slow
+@pytest.mark.hil
+def test_fmu_hil_udp_multicast_two_processes_20_revolutions(tmp_path: Path) -> None:
+    """Done criterion of the FMU in the loop: the bench in its own process over udp_multicast,
+    20 revolutions, against the FMU's coupled model."""
+    rep, err, rev = _fmu_hil_vs_coupled({"bus.port": random.randint(40000, 49000)}, tmp_path)
+    assert rev.max() > 19.9
+    assert rep["bench"]["node"] == "bench"  # the bench process wrote its report
+    assert rep["detected"]["bench"]["crc"] == 0
+    print("FMU HIL vs coupled, udp: max", np.nanmax(err), "after rev 1", np.nanmax(err[rev > 1]))
+    assert np.nanmax(err) < TOL_FMU_DEG, np.nanmax(err)
+    assert np.nanmax(err[rev > 1]) < TOL_FMU_STEADY_DEG, np.nanmax(err[rev > 1])
 
 
 SCENARIOS = sorted(

@@ -1,7 +1,8 @@
 """The virtual actuator bench: a separate process (``rotorflap-bench``) that stands in for the
 actuator hardware on the CAN bus.
 
-Receives ACT_CMD_Bi (actuator command + hinge-moment load) and BENCH_CTRL, checks length, E2E CRC,
+Receives ACT_CMD_Bi (actuator command + linearised hinge-moment load: offset, stiffness and
+damping, applied continuously as H0 - K_h delta_f(t) - C_h d(delta_f)(t)) and BENCH_CTRL, checks length, E2E CRC,
 counter and range of every frame (a rejected frame never reaches the physics), integrates
 ``physics.BenchPhysics`` and answers with ACT_FB_Bi once per loop period; BENCH_STATUS/DIAG1/DIAG2
 at 10 Hz carry state and receive diagnostics.
@@ -136,7 +137,14 @@ class Bench:
             self.set_seen.clear()
             self.phys.advance(self.T)
             self.send_feedback()
-        self.phys.command(i, res.signals["ActuatorCmd"], res.signals["HingeMomentCmd"])
+        sg = res.signals
+        self.phys.command(
+            i,
+            sg["ActuatorCmd"],
+            sg["HingeMomentCmd"],
+            sg.get("HingeStiffness", 0.0),
+            sg.get("HingeDamping", 0.0),
+        )
         self.last_valid[i] = now
         self.have_cmd[i] = True
         self.echo[i] = res.counter

@@ -29,7 +29,13 @@ from .dbc import Codec
 from .faults import FaultyBus
 from .report import fault_table, write_json
 from .rt import stats, wait_until
-from .sim import ReferenceSimulation, SimulationSide, make_simulation, software_reference
+from .sim import (
+    HingeLoad,
+    ReferenceSimulation,
+    SimulationSide,
+    make_simulation,
+    software_reference,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -213,6 +219,35 @@ class Bridge:
         self.detected["command_clipped"] += 1
         return min(max(value, lo), hi)
 
+    def load_signals(self, i: int, load: HingeLoad) -> tuple[float, float, float]:
+        """(HingeMomentCmd, HingeStiffness, HingeDamping) of blade i.  The bench applies
+        HingeMomentCmd - K delta_f(t) - C delta_f'(t).  K and C are clipped to the DBC range and
+        rounded to its resolution first; the offset is formed with those values about the
+        reference point (delta_ref, rate_ref), so that clipping and rounding change the load only
+        by (K - K_sent)(delta_f - delta_ref) + (C - C_sent)(delta_f' - rate_ref)."""
+        msg = self.codec.by_name[f"ACT_CMD_B{i + 1}"]
+        kc = []
+        for name, value in (
+            ("HingeStiffness", float(load.stiffness[i])),
+            ("HingeDamping", float(load.damping[i])),
+        ):
+            v = self._limit(i, name, value)
+            scale = float(msg.get_signal_by_name(name).scale)
+            kc.append(round(v / scale) * scale)
+        k, c = kc
+        h0 = float(load.moment[i]) + k * float(load.delta_ref[i]) + c * float(load.rate_ref[i])
+        return self._limit(i, "HingeMomentCmd", h0), k, c
+
+    def wait_feedback(self, k: int) -> None:
+        """Lock-step (loop.wait_feedback_s > 0): wait for every blade's answer to command k - 1."""
+
+        def answered() -> bool:
+            row = self.samples.get(k)
+            return row is not None and not any(math.isnan(x) for x in row)
+
+        if not self.wait_for(answered, self.cfg.loop.wait_feedback_s):
+            self.detected["feedback_wait_timeout"] += 1
+
     def send(self, msg: can.Message) -> None:
         try:
             self.bus.send(msg)
@@ -281,17 +316,27 @@ class Bridge:
                     wait_until(target, self.poll)
                 else:
                     self.poll(0.0)
+                if cfg.loop.wait_feedback_s > 0 and k > 0 and safe_since < 0:
+                    self.wait_feedback(k)
                 now = time.perf_counter()
                 jitter.append(now - target)
                 meas = self.measured.copy()
-                cmd, hinge = self.sim.step(self.T, meas)
+                cmd, load = self.sim.step(self.T, meas)
+                if not isinstance(load, HingeLoad):
+                    load = HingeLoad.constant(load)
                 ctr = k & 0x0F
+                hinge = np.zeros(NB_BLADES)
+                stiff = np.zeros(NB_BLADES)
+                damp = np.zeros(NB_BLADES)
                 for i in range(NB_BLADES):
+                    hinge[i], stiff[i], damp[i] = self.load_signals(i, load)
                     m = self.codec.encode(
                         f"ACT_CMD_B{i + 1}",
                         counter=ctr,
                         ActuatorCmd=self._limit(i, "ActuatorCmd", float(cmd[i])),
-                        HingeMomentCmd=self._limit(i, "HingeMomentCmd", float(hinge[i])),
+                        HingeMomentCmd=hinge[i],
+                        HingeStiffness=stiff[i],
+                        HingeDamping=damp[i],
                     )
                     self.unanswered[i].append((k, ctr, time.perf_counter()))
                     self.send(m)
@@ -319,6 +364,8 @@ class Bridge:
                                 *meas,
                                 *cmd,
                                 *hinge,
+                                *stiff,
+                                *damp,
                                 1.0,
                                 now - target,
                                 done - target,
@@ -342,6 +389,8 @@ class Bridge:
                         *meas,
                         *cmd,
                         *hinge,
+                        *stiff,
+                        *damp,
                         float(safe),
                         now - target,
                         done - target,
@@ -386,6 +435,8 @@ class Bridge:
             + [f"delta_f_{i + 1}" for i in range(nb)]
             + [f"delta_a_cmd_{i + 1}" for i in range(nb)]
             + [f"hinge_{i + 1}" for i in range(nb)]
+            + [f"hinge_stiffness_{i + 1}" for i in range(nb)]
+            + [f"hinge_damping_{i + 1}" for i in range(nb)]
             + ["safe", "wake_late_s", "send_done_s"]
         )
         with open(self.out / "timeseries.csv", "w", newline="") as f:

@@ -70,6 +70,7 @@ class LoopConfig(_Base):
     end: Literal["safe_request", "stop_stream"] = "safe_request"
     startup_timeout_s: float = 15.0
     realtime: bool = True  # False: run as fast as possible (tests of logic only)
+    wait_feedback_s: float = 0.0  # > 0: before each step wait up to this long for the feedback answering the previous command (lock-step with a command-clock bench; reproducibility runs only)
 
 
 class BenchConfig(_Base):
@@ -103,8 +104,14 @@ class SimConfig(_Base):
     phase_deg: float = 240.0
     command_sampling: Literal["midpoint", "start"] = "midpoint"
     hinge_mean: float = 1.0  # N m, reference hinge moment at mu = 0 (flap down +)
-    hinge_stiffness: float = 0.0  # N m/rad, aerodynamic hinge stiffness on the measured angle (see docs/HIL.md: keep k_h * loop delay << c_a)
+    hinge_stiffness: float = 0.0  # N m/rad, hinge stiffness k_h (without feed_forward: keep k_h * loop delay << c_a, docs/HIL.md)
     hinge_station: float = 0.75  # r/R of the flap, scales dynamic pressure (r/R + mu sin psi)^2
+    feed_forward: bool = (
+        True  # impedance feed-forward: send K_h, C_h; the bench applies them continuously
+    )
+    load_sampling: Literal["midpoint", "end"] = (
+        "midpoint"  # FMU: mean of the linearised loads at the start and end of the period, or the end one
+    )
 
 
 class FaultSpec(_Base):

@@ -9,7 +9,7 @@ rx = received through it), on the listed identifiers (all if empty), inside its 
 | drop      | frame lost with probability p                                | counter gap (``lost``)      |
 | delay     | frame held back delay_s + U(0, jitter_s), order may change    | round trip above budget (``late``), ``stale`` if overtaken |
 | corrupt   | one random bit of the payload flipped                        | ``crc``                     |
-| length    | one byte removed or appended (wrong DLC)                     | ``length``                  |
+| length    | one byte removed or appended (wrong DLC; 8-byte classic: removed) | ``length``             |
 | duplicate | frame sent twice                                             | ``repeated``                |
 | reorder   | frame held and sent after the next one                       | ``stale``                   |
 | replay    | the frame of the same id 8 frames back instead of the current | ``stale``                   |
@@ -30,6 +30,19 @@ from typing import Any
 import can
 
 from .config import FaultSpec
+
+_FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+
+
+def _longer(data: bytes, fd: bool) -> bytes | None:
+    """The payload made one valid frame length longer (zero padding), or None if it is already
+    the longest: 8 bytes for classic CAN (a 9-byte classic frame cannot exist on a bus, and
+    python-can's udp_multicast cannot even carry one), 64 for CAN FD."""
+    lengths = _FD_LENGTHS if fd else _FD_LENGTHS[:9]
+    for n in lengths:
+        if n > len(data):
+            return data + b"\x00" * (n - len(data))
+    return None
 
 
 def _copy(msg: can.Message, data: bytes | None = None) -> can.Message:
@@ -115,7 +128,10 @@ class FaultyBus(can.BusABC):
                     self.injected["corrupt"] += 1
             elif f.kind == "length":
                 data = bytes(out[0][1].data)
-                data = data[:-1] if len(data) > 2 and rng.random() < 0.5 else data + b"\x00"
+                fd = bool(out[0][1].is_fd)
+                longer = _longer(data, fd)
+                shorten = len(data) > 2 and (rng.random() < 0.5 or longer is None)
+                data = data[:-1] if shorten or longer is None else longer
                 out = [(t, _copy(m, data)) for t, m in out]
                 self.injected["length"] += 1
             elif f.kind == "duplicate":

@@ -4,6 +4,13 @@ commanded hinge moment.
 Flap hinge equation (the coupled model's actuator/flap part, paper eqs. 4-5 with the hinge
 moment of the rotor as load):  I_f dd(delta_f) + c_a (d(delta_f) - d(delta_a)) + k_a (delta_f - delta_a) = H.
 
+The load is the linearised hinge moment of the command (impedance feed-forward):
+H(t) = H0 - K_h delta_f(t) - C_h d(delta_f)(t), with the offset H0, the local hinge stiffness K_h
+and damping C_h held over a loop period.  K_h and C_h enter the state matrix of each blade, so
+the bench applies them continuously (exactly, inside the zero-order-hold discretisation), not as a
+sampled load: a hinge stiffness closed through the sampled loop would act like a delayed
+stiffness, i.e. negative damping of about K_h times the loop delay (docs/HIL.md).
+
 Servo: ideal (delta_a = command) or second order with bandwidth w_s and damping z_s,
 dd(delta_a) = w_s^2 (u - delta_a) - 2 z_s w_s d(delta_a).  The linear part is a python-control
 state-space model discretised exactly (zero-order hold on the inputs) at the bench physics
@@ -17,6 +24,7 @@ from collections import deque
 
 import control
 import numpy as np
+from scipy.linalg import expm
 
 from .config import BenchConfig
 
@@ -53,29 +61,78 @@ class BenchPhysics:
             d = np.zeros((4, 2))
         self.sys_c = control.ss(a, b, cmat, d)
         self.sys_d = control.c2d(self.sys_c, self.dt, method="zoh")
+        # nominal (K_h = C_h = 0) discretisation; per-blade matrices are derived from a, b
         self.ad = np.asarray(self.sys_d.A)
         self.bd = np.asarray(self.sys_d.B)
         self.nx = self.ad.shape[0]
+        self.a_c = a
+        self.b_c = b
+        self.iflap = 0 if self.ideal else 2  # index of delta_f in the state
         self.reset()
+
+    def discretise(
+        self, stiffness: np.ndarray, damping: np.ndarray, h: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact zero-order-hold discretisation over h of every blade's hinge equation with the
+        load stiffness K_h and damping C_h in the state matrix: (nb, nx, nx) and (nb, nx, nu)
+        from the matrix exponential of [[A_i, B], [0, 0]] (Van Loan)."""
+        nb = len(stiffness)
+        nx, nu = self.nx, self.b_c.shape[1]
+        inertia = self.cfg.flap_inertia
+        m = np.zeros((nb, nx + nu, nx + nu))
+        m[:, :nx, :nx] = self.a_c
+        m[:, :nx, nx:] = self.b_c
+        j = self.iflap
+        m[:, j + 1, j] -= np.asarray(stiffness, dtype=float) / inertia
+        m[:, j + 1, j + 1] -= np.asarray(damping, dtype=float) / inertia
+        e = expm(m * h)
+        return e[:, :nx, :nx], e[:, :nx, nx:]
+
+    def _matrices(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per-blade (Ad, Bd) over n sub-steps for the current K_h, C_h (cached)."""
+        key = (n, self.k_load.tobytes(), self.c_load.tobytes())
+        cache = self.__dict__.setdefault("_disc_cache", {})
+        if key not in cache:
+            if not self.k_load.any() and not self.c_load.any():
+                ad_n, bd_n = self._lifted(n)
+                cache[key] = (
+                    np.broadcast_to(ad_n, (self.nb, *ad_n.shape)),
+                    np.broadcast_to(bd_n, (self.nb, *bd_n.shape)),
+                )
+            else:
+                cache[key] = self.discretise(self.k_load, self.c_load, n * self.dt)
+            if len(cache) > 8:  # K_h, C_h change every period with a rotor model: keep it small
+                cache.pop(next(iter(cache)))
+        return cache[key]
 
     def reset(self) -> None:
         self.t = 0.0
         self.x = np.zeros((self.nb, self.nx))
         self.u = np.zeros(self.nb)  # servo input after delay and saturation
         self.u_prev = np.zeros(self.nb)
-        self.hinge = np.zeros(self.nb)
+        self.hinge = np.zeros(self.nb)  # load offset H0 (the load at delta_f = 0, rate 0)
+        self.k_load = np.zeros(self.nb)  # K_h
+        self.c_load = np.zeros(self.nb)  # C_h
         self.da_ideal = np.zeros(self.nb)
         self.dda_ideal = np.zeros(self.nb)
         self.dda_until = np.zeros(self.nb)  # the command slope acts for one loop period
-        self.pending: deque[tuple[float, int, float, float]] = deque()
+        self.pending: deque[tuple[float, int, float, float, float, float]] = deque()
         self.saturated = np.zeros(self.nb, dtype=bool)
         self.rate_limited = np.zeros(self.nb, dtype=bool)
         self.loop_dt = 0.0
 
     # -- inputs --------------------------------------------------------------------------
-    def command(self, blade: int, delta_a: float, hinge: float) -> None:
-        """Command for blade index 0..nb-1; takes effect after the transport delay."""
-        self.pending.append((self.t + self.cfg.delay_s, blade, delta_a, hinge))
+    def command(
+        self,
+        blade: int,
+        delta_a: float,
+        hinge: float,
+        stiffness: float = 0.0,
+        damping: float = 0.0,
+    ) -> None:
+        """Command for blade index 0..nb-1; takes effect after the transport delay.  The load is
+        H = hinge - stiffness delta_f - damping d(delta_f)/dt until the next command."""
+        self.pending.append((self.t + self.cfg.delay_s, blade, delta_a, hinge, stiffness, damping))
 
     def neutral(self) -> None:
         """SAFE: drop pending commands, servo to neutral, no load."""
@@ -83,7 +140,9 @@ class BenchPhysics:
         for i in range(self.nb):
             self._apply(i, 0.0, 0.0)
 
-    def _apply(self, i: int, delta_a: float, hinge: float) -> None:
+    def _apply(
+        self, i: int, delta_a: float, hinge: float, stiffness: float = 0.0, damping: float = 0.0
+    ) -> None:
         sat = self.cfg.saturation
         self.saturated[i] = sat > 0 and abs(delta_a) > sat
         if sat > 0:
@@ -91,6 +150,8 @@ class BenchPhysics:
         self.u_prev[i] = self.u[i]
         self.u[i] = delta_a
         self.hinge[i] = hinge
+        self.k_load[i] = stiffness
+        self.c_load[i] = damping
         if self.ideal:
             period = self.loop_dt if self.loop_dt > 0 else self.dt
             self.dda_ideal[i] = (self.u[i] - self.u_prev[i]) / period
@@ -108,14 +169,14 @@ class BenchPhysics:
         slope_const = bool(np.all((self.dda_until > horizon) | (self.dda_until <= self.t)))
         if linear and slope_const and not (self.pending and self.pending[0][0] <= horizon):
             # inputs are constant over the remaining sub-steps: one lifted step, same result
-            ad_n, bd_n = self._lifted(n)
+            ad_n, bd_n = self._matrices(n)
             if self.ideal:
                 dda = np.where(self.dda_until > self.t, self.dda_ideal, 0.0)
                 inputs = np.stack([self.u, dda, self.hinge], axis=1)
                 self.da_ideal = self.u.copy()
             else:
                 inputs = np.stack([self.u, self.hinge], axis=1)
-            self.x = self.x @ ad_n.T + inputs @ bd_n.T
+            self.x = np.einsum("bij,bj->bi", ad_n, self.x) + np.einsum("bij,bj->bi", bd_n, inputs)
             self.t += n * self.dt
             return
         for _ in range(n):
@@ -135,8 +196,8 @@ class BenchPhysics:
 
     def substep(self) -> None:
         while self.pending and self.pending[0][0] <= self.t + 1e-12:
-            _, i, da, h = self.pending.popleft()
-            self._apply(i, da, h)
+            _, i, da, h, kh, ch = self.pending.popleft()
+            self._apply(i, da, h, kh, ch)
         rl = self.cfg.rate_limit
         if self.ideal:
             target = self.u
@@ -150,11 +211,11 @@ class BenchPhysics:
                 dda = np.where(self.dda_until > self.t, self.dda_ideal, 0.0)
                 da_new = target
             inputs = np.stack([da_new, dda, self.hinge], axis=1)
-            self.x = self.x @ self.ad.T + inputs @ self.bd.T
+            self._step(inputs)
             self.da_ideal = da_new
         else:
             inputs = np.stack([self.u, self.hinge], axis=1)
-            self.x = self.x @ self.ad.T + inputs @ self.bd.T
+            self._step(inputs)
             if rl > 0:
                 self.rate_limited = np.abs(self.x[:, 1]) > rl
                 self.x[:, 1] = np.clip(self.x[:, 1], -rl, rl)
@@ -163,10 +224,22 @@ class BenchPhysics:
                 self.x[:, 0] = np.clip(self.x[:, 0], -sat, sat)
         self.t += self.dt
 
+    def _step(self, inputs: np.ndarray) -> None:
+        ad, bd = self._matrices(1)
+        self.x = np.einsum("bij,bj->bi", ad, self.x) + np.einsum("bij,bj->bi", bd, inputs)
+
     # -- outputs -------------------------------------------------------------------------
     @property
     def flap_angle(self) -> np.ndarray:
         return self.x[:, 0].copy() if self.ideal else self.x[:, 2].copy()
+
+    @property
+    def flap_rate(self) -> np.ndarray:
+        return self.x[:, self.iflap + 1].copy()
+
+    def load(self) -> np.ndarray:
+        """Hinge moment the bench applies now: H0 - K_h delta_f - C_h d(delta_f)."""
+        return self.hinge - self.k_load * self.flap_angle - self.c_load * self.flap_rate
 
     @property
     def actuator_angle(self) -> np.ndarray:

@@ -1,20 +1,30 @@
 """The simulation side of the HIL loop: something that, once per loop period, takes the
 measured flap angles and returns the actuator commands and the hinge-moment loads.
 
+The load of a period is a ``HingeLoad``: the linearised hinge moment
+H(delta, delta') = H_cmd - K_h (delta - delta_ref) - C_h (delta' - delta'_ref), which the bench applies
+continuously within the period (impedance feed-forward, docs/HIL.md).  Closing the hinge
+stiffness K_h through the sampled loop instead (a plain H_cmd computed from the measured angle)
+makes it a delayed stiffness, i.e. negative damping of about K_h times the loop delay, which
+for the rotor's aerodynamic + centrifugal K_h (~100 N m/rad) exceeds every damping in the loop.
+
 * ``ReferenceSimulation``: the Fig. 5 actuator input (delta_a = A cos(4 psi - 240 deg) per blade)
   and a prescribed hinge moment H_i = q_i(psi) (H0 - k_h delta_f,i) with the dynamic-pressure
   factor q_i = ((x + mu sin psi_i) / x)^2 of the flap station x = r/R at advance ratio mu.  It is a
   surrogate of the rotor (no blade motion), chosen so that the closed loop (H depends on the
-  measured delta_f) can be compared with ``software_reference``, the all-software solution of the
-  same flap/actuator ODE with a continuous input.
+  flap angle) can be compared with ``software_reference``, the all-software solution of the
+  same flap/actuator ODE with a continuous input.  With feed-forward it sends K_h = q_i k_h,
+  C_h = 0; without, H_i of the measured angle (the sampled, delayed stiffness).
 * ``FmuSimulation``: RotorFlap.fmu in hardware-in-the-loop mode (flap.model = 3): measured delta_f
-  into flap.deflectionInput[i], flap.hingeMoment[i] out (aero + inertial, without the actuator
-  spring/damper), commands from the same Fig. 5 generator.
+  into flap.deflectionInput[i]; flap.hingeMoment[i] (aero + inertial, without the actuator
+  spring/damper), flap.hingeStiffness[i], flap.hingeDamping[i] and the angle and rate they were
+  evaluated at (flap.deflection[i], flap.rate[i]) out; commands from the same Fig. 5 generator.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
@@ -24,13 +34,54 @@ from scipy.integrate import solve_ivp
 from .config import BenchConfig, SimConfig
 
 
+@dataclass
+class HingeLoad:
+    """Linearised hinge moment per blade: H = moment - stiffness (delta - delta_ref)
+    - damping (delta' - rate_ref); stiffness = -dH/d(delta), damping = -dH/d(delta')."""
+
+    moment: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    delta_ref: np.ndarray
+    rate_ref: np.ndarray
+
+    @classmethod
+    def constant(cls, moment: np.ndarray) -> HingeLoad:
+        """A load that does not depend on the flap motion (K_h = C_h = 0)."""
+        m = np.asarray(moment, dtype=float)
+        z = np.zeros_like(m)
+        return cls(m, z, z.copy(), z.copy(), z.copy())
+
+    def offset(self) -> np.ndarray:
+        """The load at delta = 0, delta' = 0: moment + stiffness delta_ref + damping rate_ref."""
+        return self.moment + self.stiffness * self.delta_ref + self.damping * self.rate_ref
+
+    def at(self, delta: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        return (
+            self.moment
+            - self.stiffness * (np.asarray(delta) - self.delta_ref)
+            - self.damping * (np.asarray(rate) - self.rate_ref)
+        )
+
+    @staticmethod
+    def mean(a: HingeLoad, b: HingeLoad) -> HingeLoad:
+        """The average of two linear loads (e.g. the start and end of a period: the midpoint
+        value to second order), expressed about the mean reference point."""
+        dr, rr = 0.5 * (a.delta_ref + b.delta_ref), 0.5 * (a.rate_ref + b.rate_ref)
+        k, c = 0.5 * (a.stiffness + b.stiffness), 0.5 * (a.damping + b.damping)
+        off = 0.5 * (a.offset() + b.offset())
+        return HingeLoad(off - k * dr - c * rr, k, c, dr, rr)
+
+
 class SimulationSide(Protocol):
     n_blades: int
     t: float
 
-    def step(self, dt: float, measured_delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Advance by dt with the measured flap angles; return (delta_a commands, hinge moments)
-        to apply during the next period."""
+    def step(
+        self, dt: float, measured_delta: np.ndarray
+    ) -> tuple[np.ndarray, HingeLoad | np.ndarray]:
+        """Advance by dt with the measured flap angles; return (delta_a commands, hinge load) to
+        apply during the next period.  A plain array is a load with K_h = C_h = 0."""
         ...
 
     def azimuth(self) -> float: ...
@@ -81,11 +132,21 @@ class ReferenceSimulation:
         ts = t + 0.5 * dt if self.cfg.command_sampling == "midpoint" else t
         return self.inp.delta_a(ts)
 
-    def step(self, dt: float, measured_delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, dt: float, measured_delta: np.ndarray) -> tuple[np.ndarray, HingeLoad]:
         cmd = self.commands_at(self.t, dt)
-        h = self.hinge_moment(self.t, np.asarray(measured_delta, dtype=float))
+        if self.cfg.feed_forward:
+            # q sampled like the commands; the stiffness q k_h is applied by the bench
+            ts = self.t + 0.5 * dt if self.cfg.command_sampling == "midpoint" else self.t
+            q = self.dynamic_pressure(ts)
+            z = np.zeros(self.n_blades)
+            load = HingeLoad(q * self.cfg.hinge_mean, q * self.cfg.hinge_stiffness, z, z, z)
+        else:
+            # the sampled load of the measured angle: the stiffness closed through the loop
+            load = HingeLoad.constant(
+                self.hinge_moment(self.t, np.asarray(measured_delta, dtype=float))
+            )
         self.t += dt
-        return cmd, h
+        return cmd, load
 
     def azimuth(self) -> float:
         return (self.cfg.omega * self.t) % (2.0 * math.pi)
@@ -159,6 +220,22 @@ class FmuSimulation:
         self.fmu.exitInitializationMode()
         self.vr_in = [self.vr[f"flap.deflectionInput[{i + 1}]"] for i in range(n_blades)]
         self.vr_h = [self.vr[f"flap.hingeMoment[{i + 1}]"] for i in range(n_blades)]
+        names = ("flap.hingeStiffness", "flap.hingeDamping", "flap.deflection", "flap.rate")
+        # feed-forward needs the FMU's local slopes and the point they were evaluated at
+        self.has_impedance = all(f"{n}[{i + 1}]" in self.vr for n in names for i in range(n_blades))
+        self.vr_imp = (
+            [self.vr[f"{n}[{i + 1}]"] for n in names for i in range(n_blades)]
+            if self.has_impedance
+            else []
+        )
+        if cfg.feed_forward and not self.has_impedance:
+            raise ValueError(
+                "sim.feed_forward = true needs flap.hingeStiffness/hingeDamping in the FMU; "
+                "rebuild RotorFlap.fmu or set sim.feed_forward = false"
+            )
+        # the load at the start time (outputs are defined after initialization): the first
+        # period's midpoint value needs it
+        self.prev_load: HingeLoad | None = self.load_now()
         self.vr_act = [
             self.vr[f"actuator.input[{i + 1}]"]
             for i in range(n_blades)
@@ -170,7 +247,16 @@ class FmuSimulation:
     def flap_inertia(self) -> float:
         return float(self.fmu.getReal([self.vr["flap.inertia"]])[0])
 
-    def step(self, dt: float, measured_delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def load_now(self) -> HingeLoad:
+        """The FMU's hinge load at its current time, linearised about the flap angle and rate it
+        used (flap.deflection, flap.rate: the measured input extrapolated to this time)."""
+        h = np.array(self.fmu.getReal(self.vr_h))
+        if not self.has_impedance:
+            return HingeLoad.constant(h)
+        v = np.array(self.fmu.getReal(self.vr_imp)).reshape(4, self.n_blades)
+        return HingeLoad(h, v[0], v[1], v[2], v[3])
+
+    def step(self, dt: float, measured_delta: np.ndarray) -> tuple[np.ndarray, HingeLoad]:
         ts = self.t + 0.5 * dt if self.cfg.command_sampling == "midpoint" else self.t
         cmd = self.inp.delta_a(ts)
         self.fmu.setReal(self.vr_in, [float(x) for x in measured_delta])
@@ -178,8 +264,16 @@ class FmuSimulation:
             self.fmu.setReal(self.vr_act, [float(x) for x in cmd])
         self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=dt)
         self.t += dt
-        h = np.array(self.fmu.getReal(self.vr_h))
-        return cmd, h
+        load = self.load_now()
+        if not self.cfg.feed_forward:
+            return cmd, HingeLoad.constant(load.moment)
+        prev = self.prev_load
+        self.prev_load = load
+        if self.cfg.load_sampling == "midpoint" and prev is not None:
+            # the period the bench applies this load to ends at self.t: the mean of the
+            # linearisations at its start and end is its midpoint value to second order
+            return cmd, HingeLoad.mean(prev, load)
+        return cmd, load
 
     def azimuth(self) -> float:
         return (
@@ -202,7 +296,12 @@ def fmu_coupled_reference(
     cfg: SimConfig, dt: float, n_steps: int, fmu_path: str | Path | None = None, n_blades: int = 5
 ) -> np.ndarray:
     """All-software coupled model: RotorFlap.fmu with flap.model = 1 (blade/actuator/flap) driven by
-    the same Fig. 5 actuator input; returns flap.deflection[i] after each of n_steps steps."""
+    the same Fig. 5 actuator input; returns flap.deflection[i] after each of n_steps steps.
+
+    The input of each step is delta_a at its communication point t_k: the FMU reconstructs a
+    continuous input from those values (quadratic through the last three points), so a value
+    sampled at t_k + dt/2 would lead the input by half a step (the midpoint sample is the
+    zero-order-hold equivalent for the bench, whose servo holds it over the period)."""
     import shutil
 
     from fmpy import extract, read_model_description
@@ -234,8 +333,7 @@ def fmu_coupled_reference(
         vr_df = [vr[f"flap.deflection[{i + 1}]"] for i in range(n_blades)]
         t = 0.0
         for k in range(n_steps):
-            ts = t + 0.5 * dt if cfg.command_sampling == "midpoint" else t
-            fmu.setReal(vr_act, [float(x) for x in inp.delta_a(ts)])
+            fmu.setReal(vr_act, [float(x) for x in inp.delta_a(t)])
             fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
             t += dt
             out[k] = fmu.getReal(vr_df)
