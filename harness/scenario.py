@@ -123,7 +123,7 @@ class Controller(_Section):
 class Simulation(_Section):
     #: communication steps per revolution; also the FMU's internal grid (solver.stepsPerRev)
     #: unless [rotor] sets that
-    steps_per_rev: Annotated[int, Field(ge=36, le=3600)] = 180
+    steps_per_rev: Annotated[int, Field(ge=36, le=3600)] = 360
     trim_revs: Annotated[int, Field(ge=0, le=1000)] = 10
     record_revs: Annotated[int, Field(ge=1, le=100)] = 2
 
