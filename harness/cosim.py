@@ -300,8 +300,15 @@ class RotorMaster:
     """Fixed-step master for the rotor and, optionally, the controller."""
 
     def __init__(
-        self, rotor: FmuInstance, controller: FmuInstance | None = None, steps_per_rev: int = 120
+        self,
+        rotor: FmuInstance,
+        controller: FmuInstance | None = None,
+        steps_per_rev: int = 120,
+        step_quantum: float | None = None,
     ) -> None:
+        """``step_quantum``: round the communication step to a multiple of it, as a master
+        with a fixed time resolution does (libcosim counts time in integer nanoseconds:
+        ``step_quantum = 1e-9`` reproduces its steps)."""
         self.rotor = rotor
         self.controller = controller
         self.steps_per_rev = steps_per_rev
@@ -313,6 +320,8 @@ class RotorMaster:
         if self.omega <= 0:
             raise CosimError(f"{N.OMEGA} must be > 0 to step the rotor, got {self.omega}")
         self.h = 2.0 * math.pi / (self.omega * steps_per_rev)
+        if step_quantum:
+            self.h = round(self.h / step_quantum) * step_quantum
         target = N.rotor_control_input(self.flap_model)
         self.cmd_names = [N.idx(target, i) for i in range(1, self.nb + 1)]
         self.cmd_vrs = rotor.vrs(self.cmd_names)

@@ -129,6 +129,11 @@ CTRL_OMEGA = "rotor.omega"
 CTRL_THETA = "controller.theta"  # [1..6]
 CTRL_PHASE = "controller.phase"  # 0 off, 1 identifying, 2 controlling
 CTRL_NB = "rotor.Nb"
+CTRL_T_OUT = "controller.Tout"  # [1..60] the T in use (identified columns in mode 1)
+CTRL_REVOLUTION = "controller.revolution"
+CTRL_START_REVS = "controller.startRevs"
+CTRL_UPDATE_EVERY = "controller.updateEvery"
+CTRL_HARMONIC = "controller.harmonic"  # [1..10] z of the last revolution
 
 # RotorFlap.fmu variables beyond DESIGN.md's table (from fmu_src/rotorflap/model.c)
 FLAP_ENABLED = "flap.enabled"  # Boolean parameter: false = blades without trailing-edge flaps

@@ -389,15 +389,97 @@ def _control_metrics(rec: dict[str, np.ndarray], prefix: str) -> dict[str, float
     return out
 
 
-def run_closed_loop(scn: Scenario) -> RunResult:
+def _controller_T(controller: C.FmuInstance, n_harmonics: int) -> np.ndarray:
+    """``controller.Tout[1..60]`` as the 10 x (2 n_harmonics) matrix (row-major)."""
+    vals = np.array([float(controller.get(n)) for n in controller.array_names(N.CTRL_T_OUT)])
+    return vals.reshape(10, -1)[:, : 2 * n_harmonics]
+
+
+def identification_revs(scn: Scenario) -> int:
+    """Revolutions MulticyclicController.fmu needs in mode 1 to identify T (startRevs = 0,
+    updateEvery = 1 unless [controller] parameters set them): docs/CONTROLLER.md, Timing."""
+    c = scn.controller
+    start = int(c.parameters.get(N.CTRL_START_REVS, 0))
+    every = int(c.parameters.get(N.CTRL_UPDATE_EVERY, 1))
+    settle = int(c.parameters.get(N.CTRL_SETTLE_REVS, c.settle_revs))
+    return start + settle + every + 2 * len(c.harmonics) * (settle + every)
+
+
+def theta_optimum(T: np.ndarray, z0: np.ndarray, weights: list[float]) -> np.ndarray:
+    """theta* = -(T^T W T)^-1 T^T W z0 (eq. 39 without control and rate weights)."""
+    return C.optimal_update(T, z0, weights)
+
+
+def compare_identification(scn: Scenario) -> dict[str, Any]:
+    """T identified online by MulticyclicController.fmu (mode 1) vs T identified by the
+    harness through FMU-state rollback, both from the same trimmed state.
+
+    Returns the relative Frobenius error ||T_online - T_rollback||_F / ||T_rollback||_F,
+    the per-column relative errors, the optimum theta* of each (with the rollback baseline
+    z0) and their relative difference ||theta*_online - theta*_rollback|| / ||theta*_rollback||,
+    and the uncontrolled J that each theta* leaves on the linear model z0 + T_rollback theta."""
+    c = scn.controller
+    spr = scn.simulation.steps_per_rev
+    harmonics = list(c.harmonics)
+    rotor = _rotor(scn)
+    controller = None
+    try:
+        m = C.RotorMaster(rotor, steps_per_rev=spr)
+        m.command = None
+        info = _trim(m, scn)
+        s0 = m.save()
+        try:
+            ident = C.identify_T(
+                m,
+                harmonics,
+                np.zeros(2 * len(harmonics)),
+                math.radians(c.perturbation_deg),
+                c.settle_revs,
+            )
+            m.restore(s0)
+        finally:
+            m.free(s0)
+        online_scn = with_overrides(scn, {"controller.mode": 1})
+        controller = _controller(online_scn, m.nb, rotor.time, m.omega, None)
+        mc = C.RotorMaster(rotor, controller, steps_per_rev=spr)
+        # + 1: the revolution that ends the identification is analysed at the next step
+        mc.run(identification_revs(online_scn) + 1)
+        phase = int(controller.get(N.CTRL_PHASE)) if controller.has(N.CTRL_PHASE) else -1
+        t_on = _controller_T(controller, len(harmonics))
+    finally:
+        _close(controller, rotor)
+    t_rb = ident.T
+    col_err = np.linalg.norm(t_on - t_rb, axis=0) / np.linalg.norm(t_rb, axis=0)
+    th_rb = theta_optimum(t_rb, ident.z0, c.weights)
+    th_on = theta_optimum(t_on, ident.z0, c.weights)
+    j0 = H.objective(ident.z0, c.weights)
+    return {
+        **info,
+        "phase_after_identification": phase,
+        "T_online": t_on.tolist(),
+        "T_rollback": t_rb.tolist(),
+        "z0": ident.z0.tolist(),
+        "T_rel_frobenius_error": float(np.linalg.norm(t_on - t_rb) / np.linalg.norm(t_rb)),
+        "T_column_rel_error": col_err.tolist(),
+        "theta_star_rollback_deg": np.degrees(th_rb).tolist(),
+        "theta_star_online_deg": np.degrees(th_on).tolist(),
+        "theta_star_rel_error": float(np.linalg.norm(th_on - th_rb) / np.linalg.norm(th_rb)),
+        "J0": j0,
+        "J_ratio_linear_rollback": H.objective(ident.z0 + t_rb @ th_rb, c.weights) / j0,
+        "J_ratio_linear_online": H.objective(ident.z0 + t_rb @ th_on, c.weights) / j0,
+    }
+
+
+def run_closed_loop(scn: Scenario, step_quantum: float | None = None) -> RunResult:
     """Trim, measure the uncontrolled Nb/rev hub loads, close the multicyclic loop, measure
-    again.  One point of Figs. 6-9."""
+    again.  One point of Figs. 6-9.  ``step_quantum``: see :class:`harness.cosim.RotorMaster`
+    (1e-9 reproduces libcosim's nanosecond steps)."""
     c = scn.controller
     spr = scn.simulation.steps_per_rev
     rotor = _rotor(scn)
     controller = None
     try:
-        m = C.RotorMaster(rotor, steps_per_rev=spr)
+        m = C.RotorMaster(rotor, steps_per_rev=spr, step_quantum=step_quantum)
         m.command = None
         summary: dict[str, Any] = {
             "kind": "closed_loop",
@@ -461,7 +543,7 @@ def run_closed_loop(scn: Scenario) -> RunResult:
                 controller = _controller(
                     scn, m.nb, rotor.time, m.omega, ident.T if ident is not None else None
                 )
-                mc = C.RotorMaster(rotor, controller, steps_per_rev=spr)
+                mc = C.RotorMaster(rotor, controller, steps_per_rev=spr, step_quantum=step_quantum)
                 mc.run(max(c.loop_revs - scn.simulation.record_revs, 0))
                 ctrl = mc.run(scn.simulation.record_revs, record=True)
                 if controller.has(N.idx(N.CTRL_THETA, 1)):
@@ -472,6 +554,12 @@ def run_closed_loop(scn: Scenario) -> RunResult:
                     theta = np.full(2 * len(harmonics), np.nan)
                 if controller.has(N.CTRL_PHASE):
                     summary["controller_phase"] = int(controller.get(N.CTRL_PHASE))
+                if controller.has(N.CTRL_REVOLUTION):
+                    summary["controller_revolution"] = int(controller.get(N.CTRL_REVOLUTION))
+                if controller.has(N.CTRL_OBJECTIVE):
+                    summary["controller_objective"] = float(controller.get(N.CTRL_OBJECTIVE))
+                if ident is None and controller.has(N.idx(N.CTRL_T_OUT, 1)):
+                    summary["T_online"] = _controller_T(controller, len(harmonics)).tolist()
             th = theta.reshape(-1, 2)
             summary["theta"] = {
                 f"{n}P": {

@@ -125,8 +125,10 @@ def build_ssd(
     step_size: float,
     stop_time: float,
     omega: float | None = None,
+    T: Any = None,
 ) -> str:
-    """SystemStructure.ssd text for a scenario (FMU model descriptions from fmpy)."""
+    """SystemStructure.ssd text for a scenario (FMU model descriptions from fmpy); with ``T``
+    (10 x 6, row-major into controller.T) the controller runs in mode 2 with that T."""
     rvars = {v.name: v for v in rotor_md.modelVariables}
     cvars = {v.name: v for v in controller_md.modelVariables}
     rparams = check_against_model(scn, parameter_table(rotor_md), scenario_source(scn))
@@ -151,8 +153,14 @@ def build_ssd(
 
     explicit = {N.CTRL_MODE, *scn.controller.parameters}
     cparams = {
-        k: v for k, v in controller_parameters(scn, omega).items() if k in cvars or k in explicit
+        k: v for k, v in controller_parameters(scn, omega, T).items() if k in cvars or k in explicit
     }
+    # libcosim runs both FMUs from t = 0: the controller ignores the trim revolutions the
+    # harness runs before it couples the controller (so both see the same trimmed rotor)
+    if N.CTRL_START_REVS in cvars:
+        cparams[N.CTRL_START_REVS] = (
+            int(scn.controller.parameters.get(N.CTRL_START_REVS, 0)) + scn.simulation.trim_revs
+        )
     missing = [k for k in cparams if k not in cvars]
     if missing:
         raise KeyError(f"MulticyclicController.fmu has no variable(s) {missing}")
@@ -220,8 +228,15 @@ def export_ssp(
     out_file: str | Path,
     rotor_fmu: str | Path | None = None,
     controller_fmu: str | Path | None = None,
+    T: Any = None,
 ) -> Path:
-    """Write the ``.ssp`` archive atomically; returns its path."""
+    """Write the ``.ssp`` archive atomically; returns its path.
+
+    The experiment runs ``trim_revs + loop_revs`` revolutions: the controller's
+    ``startRevs`` is raised by ``trim_revs``, so its identification / updates start at the
+    trimmed state, and the last revolution is the one :func:`harness.runs.run_closed_loop`
+    records (``record_revs = 1``) with ``source = "fmu"``.  ``T`` (optional): mode 2 with
+    that T instead of the scenario's mode."""
     from fmpy import read_model_description
 
     from harness.cosim import find_fmu
@@ -235,11 +250,102 @@ def export_ssp(
         start = next((v.start for v in rmd.modelVariables if v.name == N.OMEGA), None)
         omega = float(start) if start is not None else 2 * math.pi
     h = 2 * math.pi / (float(omega) * scn.simulation.steps_per_rev)
-    revs = scn.simulation.trim_revs + scn.controller.loop_revs + scn.simulation.record_revs
-    ssd = build_ssd(scn, rmd, cmd, h, revs * 2 * math.pi / float(omega), float(omega))
+    revs = scn.simulation.trim_revs + scn.controller.loop_revs
+    ssd = build_ssd(scn, rmd, cmd, h, revs * 2 * math.pi / float(omega), float(omega), T)
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("SystemStructure.ssd", ssd)
         z.write(rotor_fmu, f"resources/{N.ROTOR_FMU}.fmu")
         z.write(controller_fmu, f"resources/{N.CONTROLLER_FMU}.fmu")
     return atomic_write_bytes(out_file, buf.getvalue())
+
+
+# ---- running an exported archive in libcosim (no harness code) -------------------------
+
+#: A stand-alone libcosimpy program (only libcosimpy, numpy and the standard library): runs
+#: an .ssp archive for a number of steps and prints JSON with the last ``spr`` samples of the
+#: rotor's azimuth and hub loads, their Nb/rev harmonics z, and the controller's outputs.
+LIBCOSIM_RUNNER = r"""
+import json, sys
+import numpy as np
+from libcosimpy.CosimEnums import CosimVariableType
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimObserver import CosimObserver
+
+ssp, n_steps, spr, nb = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+ex = CosimExecution.from_ssp_file(ssp)
+idx = {s.name.decode(): s.index for s in ex.slave_infos()}
+r, c = idx["rotor"], idx["controller"]
+rv = {v.name.decode(): v.reference for v in ex.slave_variables(r)}
+cv = {v.name.decode(): v.reference for v in ex.slave_variables(c)}
+loads = ["rotor.azimuth", "hub.force[1]", "hub.force[2]", "hub.force[3]",
+         "hub.moment[1]", "hub.moment[2]"]
+ts = CosimObserver.create_time_series(buffer_size=spr + 8)
+ex.add_observer(ts)
+for nm in loads:
+    ts.start_time_series(r, rv[nm], CosimVariableType.REAL)
+last = CosimObserver.create_last_value()
+ex.add_observer(last)
+done = 0
+while done < n_steps:
+    k = min(1000, n_steps - done)
+    if not ex.step(k):
+        raise SystemExit("libcosim step failed")
+    done += k
+series = {}
+steps_ref = None
+for nm in loads:
+    _times, steps, vals = ts.time_series_real_samples(r, rv[nm], n_steps - spr, spr)
+    steps = [int(s) for s in steps]
+    if steps_ref is None:
+        steps_ref = steps
+    series[nm] = [float(v) for v in vals]
+psi = np.unwrap(np.asarray(series["rotor.azimuth"]))
+z = []
+for nm in loads[1:]:
+    x = np.asarray(series[nm])
+    z += [float(2.0 / x.size * np.sum(x * np.cos(nb * psi))),
+          float(2.0 / x.size * np.sum(x * np.sin(nb * psi)))]
+cnames = ["controller.objective"] + [f"controller.harmonic[{i}]" for i in range(1, 11)] + [
+    f"controller.theta[{i}]" for i in range(1, 7)]
+cvals = last.last_real_values(c, [cv[n] for n in cnames])
+ints = {n: int(v) for n, v in zip(["controller.phase", "controller.revolution"],
+        last.last_integer_values(c, [cv["controller.phase"], cv["controller.revolution"]]))}
+print("LIBCOSIM_RESULT " + json.dumps({"steps": steps_ref, "series": series, "z": z,
+                  "controller": {**dict(zip(cnames, map(float, cvals))), **ints}}), flush=True)
+"""
+
+
+def run_in_libcosim(
+    ssp_file: str | Path, n_steps: int, steps_per_rev: int, nb: int, timeout: float = 600.0
+) -> dict[str, Any]:
+    """Run an exported archive in libcosim in a fresh Python process (:data:`LIBCOSIM_RUNNER`,
+    no harness code) for ``n_steps`` fixed steps; returns its JSON (last revolution of the
+    rotor's azimuth and hub loads, their z, the controller's last outputs)."""
+    import json
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            LIBCOSIM_RUNNER,
+            str(ssp_file),
+            str(n_steps),
+            str(steps_per_rev),
+            str(nb),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+    if proc.returncode != 0:
+        raise RuntimeError(
+            f"libcosim run of {ssp_file} failed ({proc.returncode}):\n{proc.stderr[-3000:]}"
+        )
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("LIBCOSIM_RESULT ")]
+    if not lines:
+        raise RuntimeError(f"libcosim run of {ssp_file} printed no result:\n{proc.stdout[-3000:]}")
+    return json.loads(lines[-1][len("LIBCOSIM_RESULT ") :])

@@ -20,6 +20,10 @@
 #include <stdio.h>
 #include <string.h>
 
+/* tolerance (in internal steps) within which a communication point is taken as a grid
+   point */
+#define RF_GRID_SNAP 1e-6
+
 #define PI 3.14159265358979323846
 
 /* ------------------------------------------------------------------ */
@@ -807,13 +811,20 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         double tGrid = r->t0 + k1 * hN;
         double t1 = tGrid;
         int onGrid = 1;
-        if (t1 > tEnd + 1e-9 * hN) {
+        double shift = 0.0;
+        if (fabs(t1 - tEnd) <= RF_GRID_SNAP * hN) {
+            /* a communication point within RF_GRID_SNAP steps of the grid (a master with a
+               time resolution, e.g. libcosim's integer nanoseconds) is the grid point: the
+               grid is re-anchored there so the mismatch does not accumulate, and the step
+               is the grid step */
+            shift = tEnd - tGrid;
+            r->t0 += shift;
+            t1 = tEnd;
+        } else if (t1 > tEnd) {
             t1 = tEnd;
             onGrid = 0;
-        } else if (fabs(t1 - tEnd) <= 1e-9 * hN) {
-            t1 = tGrid;
         }
-        double h = t1 - r->time;
+        double h = t1 - r->time - shift;
         const double *A = r->Aeff;
         const int *piv = r->piv;
         double Atmp[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];

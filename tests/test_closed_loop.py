@@ -1,0 +1,193 @@
+"""The paper's closed loop with MulticyclicController.fmu itself in the loop (real FMUs).
+
+Independent answers:
+
+* the paper ("Results", Fig. 7a and the text on Figs. 8-9): with multicyclic flap control
+  the objective J (eq. 39, eq. 40 weights) drops below 40 % of the uncontrolled value for
+  advance ratios 0.05-0.35 with both flap models, and the 5/rev vertical hub force is almost
+  eliminated (here: reduced by more than 90 %);
+* online identification (inside the controller FMU, without rollback: baseline then one
+  perturbation after the other on the running rotor) against the harness's identification by
+  FMU-state rollback from the same trimmed state — two different procedures that share only
+  the finite-difference definition T = dz/dtheta;
+* libcosim (an independent co-simulation master, run on the exported SSP 1.0 archive in a
+  separate process without harness code) against the harness's own fixed-step master.
+
+Coupled model (flap.model = 1): the controller drives actuator.input[i]; prescribed
+(flap.model = 2): flap.deflectionInput[i].  Default run (< ~60 s): mu = 0.1 and 0.3; the full
+speed range is marked slow.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness import harmonics as H
+from harness import names as N
+from harness import runs
+from harness.scenario import Scenario, load_scenario, with_overrides
+
+REPO = Path(__file__).resolve().parent.parent
+SCENARIOS = REPO / "scenarios"
+
+#: Table 4 of the paper: advance ratio -> shaft angle (deg, forward tilt)
+TABLE4 = {0.05: 0.5, 0.10: 1.1, 0.15: 2.6, 0.20: 4.9, 0.25: 6.9, 0.30: 8.8, 0.35: 10.9}
+
+#: relative Frobenius error allowed between the online and the rollback T (measured
+#: 0.11-0.13 % at mu = 0.1 and 0.3, both models)
+T_TOLERANCE = 0.01
+#: relative difference allowed between the eq. 39 optima theta* of the two T (measured
+#: 0.4-1.0 %)
+THETA_TOLERANCE = 0.03
+#: libcosim vs harness with the same (1 ns rounded) communication step: relative error of
+#: the controlled J, |z_libcosim - z_harness| / |z_uncontrolled| and max |dFz(t)| / Fz0_5P
+#: over the last revolution (measured 7e-8, 6e-6, 9e-6 at mu = 0.3, both models)
+SSP_TOLERANCE = 1e-4
+#: libcosim's time resolution (integer nanoseconds)
+LIBCOSIM_QUANTUM = 1e-9
+
+
+def _find(name: str) -> Path | None:
+    from harness.cosim import find_fmu
+
+    try:
+        return find_fmu(name)
+    except FileNotFoundError:
+        return None
+
+
+ROTOR = _find(N.ROTOR_FMU)
+MCC = _find(N.CONTROLLER_FMU)
+pytestmark = pytest.mark.skipif(
+    ROTOR is None or MCC is None, reason="RotorFlap.fmu and MulticyclicController.fmu must be built"
+)
+
+
+def _point(model: int, mu: float, **extra: object) -> Scenario:
+    scn = load_scenario(SCENARIOS / "fig7_forward_speed.toml")
+    return with_overrides(
+        scn,
+        {
+            "flap.model": model,
+            "flight.advance_ratio": mu,
+            "flight.shaft_angle_deg": TABLE4[mu],
+            "controller.source": "fmu",
+            **extra,
+        },
+        kind="closed_loop",
+    )
+
+
+def _check_reduction(s: dict) -> None:
+    assert s["controller_source"] == "fmu"
+    assert s["controller_phase"] == 2  # controlling (identification finished)
+    assert s["J_ratio"] < 0.4, s["J_ratio"]
+    fz0 = s["uncontrolled"][f"Fz_{s['Nb']}P"]
+    fz = s["controlled"][f"Fz_{s['Nb']}P"]
+    assert fz < 0.1 * fz0, (fz, fz0)
+
+
+@pytest.mark.parametrize("name", ["fig6_flap_location", "fig7_forward_speed"])
+def test_sweeps_use_the_controller_fmu(name: str) -> None:
+    """The Fig. 6 / Fig. 7 sweeps run every point with the controller FMU (mode 1), and the
+    recorded revolution comes after the online identification."""
+    from harness.sweep import expand_points
+
+    scn = load_scenario(SCENARIOS / f"{name}.toml")
+    assert scn.sweep is not None and scn.controller.mode == 1
+    points = expand_points(scn.sweep.grid, scn.sweep.zip)
+    assert points and all(p["controller.source"] == "fmu" for p in points)
+    assert scn.controller.loop_revs > runs.identification_revs(scn)
+
+
+@pytest.mark.parametrize("model", [1, 2])
+@pytest.mark.parametrize("mu", [0.1, 0.3])
+def test_fmu_closed_loop_reduces_vibration(model: int, mu: float) -> None:
+    """Paper Fig. 7a / Figs. 8-9: J < 0.4 J0 and the 5/rev Fz falls by more than 90 %, with
+    the controller FMU identifying T online (mode 1) and controlling."""
+    _check_reduction(runs.run_closed_loop(_point(model, mu)).summary)
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_fmu_closed_loop_with_given_T(model: int) -> None:
+    """Mode 2: T identified by the harness through state rollback, given to the controller
+    FMU (controller.T); same criteria as above at mu = 0.3."""
+    s = runs.run_closed_loop(_point(model, 0.3, **{"controller.mode": 2})).summary
+    _check_reduction(s)
+    assert "T" in s and "T_online" not in s
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", [1, 2])
+@pytest.mark.parametrize("mu", sorted(TABLE4))
+def test_fmu_closed_loop_reduces_vibration_all_speeds(model: int, mu: float) -> None:
+    """Paper Fig. 7a over the whole speed range 0.05-0.35 of Table 4."""
+    _check_reduction(runs.run_closed_loop(_point(model, mu)).summary)
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_online_and_rollback_identification_agree(model: int) -> None:
+    """T from the controller FMU's online identification (mode 1, controller.Tout) vs T from
+    the harness's FMU-state rollback, same trimmed state at mu = 0.3: relative Frobenius
+    error < 1 %, eq. 39 optima theta* within 3 %."""
+    d = runs.compare_identification(_point(model, 0.3))
+    assert d["phase_after_identification"] == 2
+    assert d["T_rel_frobenius_error"] < T_TOLERANCE, d["T_rel_frobenius_error"]
+    assert max(d["T_column_rel_error"]) < 5 * T_TOLERANCE, d["T_column_rel_error"]
+    assert d["theta_star_rel_error"] < THETA_TOLERANCE, d["theta_star_rel_error"]
+    # and the T is not trivially zero: it explains the uncontrolled loads away
+    assert d["J_ratio_linear_online"] < 0.4
+
+
+@functools.cache
+def _closed_loop(model: int, mu: float, step_quantum: float | None = None) -> runs.RunResult:
+    return runs.run_closed_loop(_point(model, mu), step_quantum=step_quantum)
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_exported_ssp_runs_closed_loop_in_libcosim(tmp_path: Path, model: int) -> None:
+    """`rotorflap export-ssp` archive run by libcosim (subprocess, no harness code) for the
+    closed loop with online identification (mode 1) vs the harness's closed loop with the
+    same communication step (libcosim counts time in integer nanoseconds, so the harness
+    rounds its step to 1 ns here, ``step_quantum = 1e-9``): controlled J of the last
+    revolution within 1e-4 (relative), z within 1e-4 |z0|, the hub.force[3] time history over
+    the last revolution within 1e-4 of its uncontrolled Nb/rev amplitude (measured: 7e-8,
+    6e-6 and 9e-6)."""
+    pytest.importorskip("libcosimpy")
+    from harness import ssp
+
+    scn = _point(model, 0.3)
+    res = _closed_loop(model, 0.3, LIBCOSIM_QUANTUM)
+    s = res.summary
+    archive = ssp.export_ssp(scn, tmp_path / "system.ssp", ROTOR, MCC)
+    spr = scn.simulation.steps_per_rev
+    n_steps = (scn.simulation.trim_revs + scn.controller.loop_revs) * spr
+    lc = ssp.run_in_libcosim(archive, n_steps, spr, s["Nb"], timeout=300)
+    assert lc["controller"]["controller.phase"] == 2
+    assert lc["steps"][0] == n_steps - spr and len(lc["steps"]) == spr
+    z_lc = np.asarray(lc["z"])
+    z_h = np.asarray(s["controlled"]["z"])
+    z0 = np.asarray(s["uncontrolled"]["z"])
+    j_lc = H.objective(z_lc, scn.controller.weights)
+    assert j_lc == pytest.approx(s["J_controlled"], rel=SSP_TOLERANCE)
+    assert j_lc / s["J_uncontrolled"] < 0.4
+    assert np.linalg.norm(z_lc - z_h) < SSP_TOLERANCE * np.linalg.norm(z0)
+    fz_h = res.tables["controlled.csv"]["Fz_N"]
+    fz_lc = np.asarray(lc["series"][N.idx(N.HUB_FORCE, 3)])
+    assert fz_lc.shape == fz_h.shape
+    fz0_amp = s["uncontrolled"][f"Fz_{s['Nb']}P"]
+    assert np.max(np.abs(fz_lc - fz_h)) < SSP_TOLERANCE * fz0_amp
+
+
+@pytest.mark.parametrize("model", [1, 2])
+def test_closed_loop_insensitive_to_step_rounding(model: int) -> None:
+    """A communication step changed by 1.6e-7 (relative) must not change the controlled J
+    by more than 2 % (the physics is continuous in the step size)."""
+    exact = _closed_loop(model, 0.3).summary
+    rounded = _closed_loop(model, 0.3, LIBCOSIM_QUANTUM).summary
+    assert rounded["J_uncontrolled"] == pytest.approx(exact["J_uncontrolled"], rel=0.02)
+    assert rounded["J_controlled"] == pytest.approx(exact["J_controlled"], rel=0.02)
