@@ -34,7 +34,7 @@ from fmpy.fmi2 import FMU2Slave
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(REPO))
-import rotorflap_fmu  # noqa: E402
+import rotorflap_fmu
 
 OMEGA = 392.0 * 2.0 * math.pi / 60.0
 REV = 2.0 * math.pi / OMEGA
@@ -130,16 +130,15 @@ def main(argv: list[str] | None = None) -> int:
         exe = build_driver(tmp)
         un = Unpacked(rotorflap_fmu.fmu_path("RotorFlap"), tmp)
         cases: list[tuple[str, str, dict, str]] = [
-            ("default (8 modes, 20 stations, Pitt-Peters, 360 steps/rev, 2 iterations)", "c",
+            ("default (8 modes, 20 stations, Pitt-Peters, 360 steps/rev, 1 correction)", "c",
              FLIGHT, "default"),
             ("same through fmpy (FMI + Python overhead)", "fmpy", FLIGHT, "fmpy"),
             ("vacuum: structure + flap dynamics only", "c", {**FLIGHT, "air.density": 0.0}, "vac"),
             ("uniform inflow", "c", {**FLIGHT, "inflow.model": 1}, "unif"),
             ("Drees inflow", "c", {**FLIGHT, "inflow.model": 2}, "drees"),
-            ("1 iteration", "c", {**FLIGHT, "solver.maxIterations": 1}, "it1"),
+            ("2 corrections", "c", {**FLIGHT, "solver.maxIterations": 2}, "it2"),
             ("180 steps/rev", "c", {**FLIGHT, "solver.stepsPerRev": 180}, "s180"),
-            ("180 steps/rev, 1 iteration", "c",
-             {**FLIGHT, "solver.stepsPerRev": 180, "solver.maxIterations": 1}, "s180i1"),
+            ("720 steps/rev", "c", {**FLIGHT, "solver.stepsPerRev": 720}, "s720"),
             ("prescribed flap", "c", {**FLIGHT, "flap.model": 2}, "presc"),
         ]
         for m in (2, 4, 12, 16):
@@ -164,9 +163,9 @@ def main(argv: list[str] | None = None) -> int:
         med = {k: statistics.median(v) for k, v in times.items()}
         base = med["default"]
         lines = [
-            f"Machine: {os.cpu_count()} cores; `python benchmarks/bench_rotor.py --repeats "
-            f"{a.repeats} --revs {a.revs}`; mu = 0.3, shaft 8.8 deg, {a.comm} communication "
-            "steps per revolution; medians of interleaved repeats.",
+            (f"Machine: {os.cpu_count()} cores; `python benchmarks/bench_rotor.py --repeats "
+             f"{a.repeats} --revs {a.revs}`; mu = 0.3, shaft 8.8 deg, {a.comm} communication "
+             "steps per revolution; medians of interleaved repeats."),
             "",
             "| case | wall per revolution (ms) | real-time factor | time vs default |",
             "|---|---|---|---|",
@@ -177,26 +176,27 @@ def main(argv: list[str] | None = None) -> int:
         aero_share = 1.0 - med["vac"] / base
         lines += [
             "",
-            f"Where the time goes (default case): structure + flap dynamics + FMI glue "
-            f"{med['vac'] / base:.0%} (the vacuum run), aerodynamics and inflow "
-            f"{aero_share:.0%}; Pitt-Peters vs uniform inflow {med['default'] / med['unif']:.2f}x; "
-            f"the importer (fmpy + Python) adds {(med['fmpy'] - base) / base:.0%} at "
-            f"{a.comm} steps per revolution.",
+            (f"Where the time goes (default case): structure + flap dynamics + FMI glue "
+             f"{med['vac'] / base:.0%} (the vacuum run), aerodynamics and inflow "
+             f"{aero_share:.0%}; Pitt-Peters vs uniform inflow "
+             f"{med['default'] / med['unif']:.2f}x; the importer (fmpy + Python) adds "
+             f"{(med['fmpy'] - base) / base:.0%} at {a.comm} steps per revolution."),
         ]
         if a.callgrind and shutil.which("valgrind"):
             out = tmp / "cg.out"
             run_c(exe, un, FLIGHT, 2, a.comm,
                   wrap=["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"])
-            ann = subprocess.run(["callgrind_annotate", str(out)], capture_output=True,
-                                 text=True).stdout
+            ann = subprocess.run(["callgrind_annotate", str(out)], check=True,
+                                 capture_output=True, text=True).stdout
             rows = []
             for line in ann.splitlines():
                 mm = re.match(r"\s*([\d,]+)\s+\(\s*([\d.]+)%\)\s+(\S+)", line)
                 if mm and "PROGRAM TOTALS" not in line:
                     fn = mm.group(3).split(":")[-1].split(" ")[0]
                     rows.append((float(mm.group(2)), fn))
-            lines += ["", "Instruction share by function (callgrind, default case, 2 revolutions "
-                      "including initialization):", "", "| function | share |", "|---|---|"]
+            lines += ["", ("Instruction share by function (callgrind, default case, 2 "
+                           "revolutions including initialization):"), "", "| function | share |",
+                      "|---|---|"]
             for share, fn in rows[:12]:
                 lines.append(f"| `{fn}` | {share:.1f} % |")
         text = "\n".join(lines)
@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
             block = f"{begin}\n{text}\n{end}"
             if begin in old:
                 new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _m: block, old,
-                             flags=re.S)
+                             flags=re.DOTALL)
             else:
                 new = old + ("\n" if old else "") + "## RotorFlap.fmu speed\n\n" + block + "\n"
             tmpf = readme.with_suffix(".tmp")
