@@ -104,7 +104,10 @@ def test_ssd_structure(tmp_path: Path, model: int) -> None:
         ns,
     )
     assert algo is not None
-    assert float(algo.get("baseStepSize")) == pytest.approx(2 * math.pi / (41.05014400690663 * 180))
+    steps = scn.simulation.steps_per_rev  # one communication step per internal step
+    assert float(algo.get("baseStepSize")) == pytest.approx(
+        2 * math.pi / (41.05014400690663 * steps)
+    )
 
 
 @pytest.mark.slow
