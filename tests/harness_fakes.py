@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -313,3 +314,13 @@ def fake_rotor_fmu(path: Any, nb: int = NB) -> Any:
     with zipfile.ZipFile(path, "w") as z:
         z.writestr("modelDescription.xml", xml)
     return path
+
+
+def built_fmu(name: str) -> Path | None:
+    """The built FMU `name`, or None when it has not been built (tests then skip)."""
+    from harness.cosim import find_fmu
+
+    try:
+        return find_fmu(name)
+    except FileNotFoundError:
+        return None

@@ -7,22 +7,12 @@ import math
 import can
 import numpy as np
 import pytest
+from can_fakes import ListBus
 
 from harness.can.bench import ARMED, SAFE, Bench
 from harness.can.config import BenchConfig, HilConfig
 from harness.can.dbc import Codec
 from harness.can.physics import BenchPhysics
-
-
-class ListBus:
-    def __init__(self) -> None:
-        self.sent: list[can.Message] = []
-
-    def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self.sent.append(msg)
-
-    def recv(self, timeout: float | None = None) -> None:
-        return None
 
 
 def test_step_response_matches_closed_form() -> None:

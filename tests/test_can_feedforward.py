@@ -7,11 +7,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import can
 import control
 import numpy as np
 import pytest
 import scipy.linalg
+from can_fakes import ListBus
 
 from harness.can.bench import Bench
 from harness.can.bridge import Bridge
@@ -19,17 +19,6 @@ from harness.can.config import BenchConfig, HilConfig, SimConfig
 from harness.can.dbc import Codec
 from harness.can.physics import BenchPhysics
 from harness.can.sim import HingeLoad, ReferenceSimulation, software_reference
-
-
-class ListBus:
-    def __init__(self) -> None:
-        self.sent: list[can.Message] = []
-
-    def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self.sent.append(msg)
-
-    def recv(self, timeout: float | None = None) -> None:
-        return None
 
 
 def test_discretisation_without_load_impedance_is_control_c2d() -> None:

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from harness_fakes import built_fmu
 
 from harness import harmonics as H
 from harness import names as N
@@ -51,17 +52,8 @@ SSP_TOLERANCE = 1e-4
 LIBCOSIM_QUANTUM = 1e-9
 
 
-def _find(name: str) -> Path | None:
-    from harness.cosim import find_fmu
-
-    try:
-        return find_fmu(name)
-    except FileNotFoundError:
-        return None
-
-
-ROTOR = _find(N.ROTOR_FMU)
-MCC = _find(N.CONTROLLER_FMU)
+ROTOR = built_fmu(N.ROTOR_FMU)
+MCC = built_fmu(N.CONTROLLER_FMU)
 pytestmark = pytest.mark.skipif(
     ROTOR is None or MCC is None, reason="RotorFlap.fmu and MulticyclicController.fmu must be built"
 )

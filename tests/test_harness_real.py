@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 import pytest
+from harness_fakes import built_fmu
 
 from harness import names as N
 from harness import runs
@@ -19,17 +20,8 @@ REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = REPO / "scenarios"
 
 
-def _find(name: str) -> Path | None:
-    from harness.cosim import find_fmu
-
-    try:
-        return find_fmu(name)
-    except FileNotFoundError:
-        return None
-
-
-ROTOR = _find(N.ROTOR_FMU)
-MCC = _find(N.CONTROLLER_FMU)
+ROTOR = built_fmu(N.ROTOR_FMU)
+MCC = built_fmu(N.CONTROLLER_FMU)
 need_rotor = pytest.mark.skipif(ROTOR is None, reason="RotorFlap.fmu not built")
 
 

@@ -8,7 +8,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from harness_fakes import fake_rotor_fmu
+from harness_fakes import built_fmu, fake_rotor_fmu
 
 from harness import names as N
 from harness.scenario import load_scenario, with_overrides
@@ -18,17 +18,8 @@ REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = REPO / "scenarios"
 
 
-def _built(name: str) -> Path | None:
-    from harness.cosim import find_fmu
-
-    try:
-        return find_fmu(name)
-    except FileNotFoundError:
-        return None
-
-
-MCC = _built(N.CONTROLLER_FMU)
-ROTOR = _built(N.ROTOR_FMU)
+MCC = built_fmu(N.CONTROLLER_FMU)
+ROTOR = built_fmu(N.ROTOR_FMU)
 
 
 def _ssd(path: Path) -> ET.Element:
