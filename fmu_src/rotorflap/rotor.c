@@ -154,10 +154,6 @@ int rotor_check_params(const RotorParams *p, char *err, size_t errlen)
               p->flapFirstMoment);
         CHECK(finite_pos(p->flapInertia), "flap.inertia = %g kg m2: must be > 0",
               p->flapInertia);
-        {
-            /* a rigid body: S_f^2 <= m I_f needs a mass; require I_f > 0 and |S_f| <=
-             * sqrt(I_f * (a generous mass bound)) is not checkable without the mass. */
-        }
         CHECK(isfinite(p->actuatorStiffness) && p->actuatorStiffness >= 0.0,
               "actuator.stiffness = %g N m/rad: must be >= 0", p->actuatorStiffness);
         CHECK(isfinite(p->actuatorDamping) && p->actuatorDamping >= 0.0,
@@ -896,8 +892,7 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
         blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &sums, &dist);
         /* force summation in the rotating frame about the hub centre */
         double F[3] = {0, 0, 0}, Mo[3] = {0, 0, 0};
-        double gF[RF_MAX_GAUGES][3], gM[RF_MAX_GAUGES][3];
-        memset(gF, 0, sizeof(gF));
+        double gM[RF_MAX_GAUGES][3];
         memset(gM, 0, sizeof(gM));
         double gpos[RF_MAX_GAUGES][3];
         for (int g = 0; g < p->nGauges; g++) {
@@ -974,10 +969,8 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
                     gM[gg][1] += rr[2] * fx - rr[0] * fz + my;
                     gM[gg][2] += rr[0] * fy - rr[1] * fx + mz;
                 }
-                (void)Qdd;
             }
         }
-        (void)gF;
         /* to the fixed hub frame: e_x(rot) = (cos psi, sin psi, 0), e_y(rot) = (-sin psi, cos psi, 0) */
         const double c = cos(psi), s = sin(psi);
         out->hubForce[0] += c * F[0] - s * F[1];
@@ -1017,7 +1010,6 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
             }
             Hin -= Kff * d + Dff * dd;
             Hin -= r->phiThetaCoupling * thdd;
-            (void)ddd;
             out->hingeMoment[b] = Hin;
             /* local slopes of that hinge moment, for a bench that applies
              * H + (-Kh)(delta - delta_ref) + (-Ch)(delta' - delta'_ref) between load updates
