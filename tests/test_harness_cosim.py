@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from harness_fakes import FakeRotor, fake_factory
+from harness_fakes import FakeRotor, built_fmu, fake_factory
 
 from harness import cosim as C
 from harness import harmonics as H
@@ -20,21 +20,13 @@ REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = REPO / "scenarios"
 
 
-def _built(name: str) -> Path | None:
-    c = sorted(REPO.glob(f"build*/fmus/{name}.fmu"), key=lambda p: p.stat().st_mtime, reverse=True)
-    return c[0] if c else None
+MCC = built_fmu(N.CONTROLLER_FMU)
 
 
-GLUE = _built("GlueTest")
-MCC = _built(N.CONTROLLER_FMU)
-
-
-@pytest.mark.skipif(GLUE is None, reason="GlueTest.fmu not built")
-def test_fmu_instance_on_glue_test_oscillator() -> None:
+def test_fmu_instance_on_glue_test_oscillator(glue_fmu: Path) -> None:
     """Undamped oscillator x(t) = x0 cos(sqrt(k/m) t) (closed form); state rollback and
-    serialization reproduce the trajectory exactly."""
-    assert GLUE is not None
-    with C.FmuInstance(GLUE, "osc") as f:
+    serialization reproduce the trajectory exactly (GlueTest.fmu, built by conftest)."""
+    with C.FmuInstance(glue_fmu, "osc") as f:
         f.set({"osc.mass": 2.0, "osc.stiffness": 50.0, "osc.damping": 0.0, "osc.x0": 0.1})
         f.initialize()
         w = math.sqrt(50.0 / 2.0)
@@ -63,10 +55,8 @@ def test_fmu_instance_on_glue_test_oscillator() -> None:
         assert f.array_names("osc.gain") == ["osc.gain[1]", "osc.gain[2]", "osc.gain[3]"]
 
 
-@pytest.mark.skipif(GLUE is None, reason="GlueTest.fmu not built")
-def test_fmu_error_carries_log() -> None:
-    assert GLUE is not None
-    f = C.FmuInstance(GLUE, "bad")
+def test_fmu_error_carries_log(glue_fmu: Path) -> None:
+    f = C.FmuInstance(glue_fmu, "bad")
     try:
         with pytest.raises(C.CosimError, match="GlueTest.fmu"):
             f.set({"osc.mass": -1.0})
