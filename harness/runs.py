@@ -361,18 +361,34 @@ def run_modes(scn: Scenario) -> RunResult:
         ],
         "notes": notes,
     }
+    ref = scn.modes.reference_per_rev
+    if ref:
+        seen: dict[str, int] = {}
+        for m in summary["modes"]:
+            n = seen.get(m["type"], 0)
+            seen[m["type"]] = n + 1
+            values = ref.get(m["type"], [])
+            if n < len(values):
+                m["reference_per_rev"] = values[n]
+                m["error_percent"] = 100.0 * (m["frequency_per_rev"] / values[n] - 1.0)
+        summary["reference_label"] = scn.modes.reference_label
     return RunResult("modes", summary, {"modes.csv": modes_table, "fan.csv": fan_table})
 
 
 def format_modes(summary: dict[str, Any]) -> str:
-    lines = [
-        f"Rotating natural frequencies at Omega = {summary['omega_rad_s']:.4g} rad/s",
-        f"{'mode':>4}  {'type':<8} {'rad/s':>10} {'/rev':>7}",
-    ]
+    label = summary.get("reference_label")
+    head = f"{'mode':>4}  {'type':<8} {'rad/s':>10} {'/rev':>7}"
+    if label:
+        head += f"  {label + ', /rev':>22} {'error':>8}"
+    lines = [f"Rotating natural frequencies at Omega = {summary['omega_rad_s']:.4g} rad/s", head]
     for m in summary["modes"]:
-        lines.append(
-            f"{m['mode']:>4}  {m['type']:<8} {m['frequency_rad_s']:>10.3f} {m['frequency_per_rev']:>7.3f}"
+        row = (
+            f"{m['mode']:>4}  {m['type']:<8} {m['frequency_rad_s']:>10.3f} "
+            f"{m['frequency_per_rev']:>7.3f}"
         )
+        if label and "reference_per_rev" in m:
+            row += f"  {m['reference_per_rev']:>22.2f} {m['error_percent']:>7.2f}%"
+        lines.append(row)
     return "\n".join(lines)
 
 

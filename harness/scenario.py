@@ -145,6 +145,13 @@ class Modes(_Section):
         1.2,
     ]
     max_harmonic: Annotated[int, Field(ge=1, le=20)] = 8
+    #: published frequencies to compare with, per mode type, ascending (e.g. the paper's
+    #: Table 2): the n-th mode of a type is compared with the n-th value of that type
+    reference_per_rev: dict[
+        Literal["flap", "lag", "torsion", "axial"],
+        list[Annotated[float, Field(gt=0.0, le=100.0)]],
+    ] = {}
+    reference_label: str = "reference"
 
 
 class Sweep(_Section):

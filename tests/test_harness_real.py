@@ -50,6 +50,11 @@ def test_modes_on_real_fmu() -> None:
     f = [m["frequency_rad_s"] for m in modes]
     assert f == sorted(f)
     assert {m["type"] for m in modes} & {"flap", "lag", "torsion"}
+    # the paper's Table 2 (UMARC column), as `rotorflap modes` prints it: within 3 % each
+    compared = [m for m in modes if "reference_per_rev" in m]
+    assert len(compared) == 6
+    assert all(abs(m["error_percent"]) < 3.0 for m in compared), compared
+    assert "Table 2 UMARC" in runs.format_modes(res.summary)
 
 
 @need_rotor
