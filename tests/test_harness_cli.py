@@ -29,7 +29,7 @@ def _small(tmp_path: Path, name: str) -> Path:
     """A shipped scenario with fewer trim revolutions and a coarser step (test speed)."""
     text = (SCENARIOS / f"{name}.toml").read_text()
     text = text.replace("trim_revs = 20", "trim_revs = 2").replace(
-        "steps_per_rev = 180", "steps_per_rev = 60"
+        "steps_per_rev = 360", "steps_per_rev = 60"
     )
     p = tmp_path / f"{name}.toml"
     p.write_text(text)
@@ -124,7 +124,7 @@ def test_sweep_cli_serial(tmp_path: Path, fake: None) -> None:
         "settle_revs = 6", "settle_revs = 2"
     )
     text = text.replace("iterations = 2", "iterations = 2\nmax_amplitude_deg = 30.0")
-    text = text.replace("steps_per_rev = 180", "steps_per_rev = 40")
+    text = text.replace("steps_per_rev = 360", "steps_per_rev = 40")
     scn = tmp_path / "small.toml"
     scn.write_text(text)
     out = tmp_path / "sw"
