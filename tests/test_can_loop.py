@@ -80,6 +80,45 @@ def test_loop_udp_multicast_two_processes_20_revolutions(tmp_path: Path) -> None
 
 
 @pytest.mark.hil
+def test_loop_over_python_can_remote_two_processes(tmp_path: Path) -> None:
+    """interface = "remote" (python-can-remote): a can_remote server on loopback with a virtual
+    bus, the bridge and the bench in their own process as two websocket clients."""
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    pytest.importorskip("can_remote")
+    with socket.socket() as s:  # a free loopback port
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    server = subprocess.Popen(
+        [sys.executable, "-m", "can_remote", "-i", "virtual", "-c", f"hil-{uuid.uuid4().hex}",
+         "-H", "127.0.0.1", "-p", str(port)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline:  # wait until the server listens
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                break
+            except OSError:
+                time.sleep(0.1)
+        cfg = load_config(
+            REPO / "scenarios" / "hil_ideal.toml",
+            {"bus.interface": "remote", "bus.channel": f"127.0.0.1:{port}",
+             "loop.revolutions": 2},
+        )
+        rep = run(cfg, tmp_path)
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    _check_reproduction(rep, tmp_path)
+    assert rep["flap_vs_software"]["revolutions"] > 1.9
+
+
+@pytest.mark.hil
 def test_fmu_simulation_side(tmp_path: Path) -> None:
     """RotorFlap.fmu in HIL mode (flap.model = 3) drives the virtual bench."""
     from harness.can.sim import FmuSimulation, default_fmu_path
