@@ -61,12 +61,26 @@ def fig5_flap_deflection(table: Mapping[str, np.ndarray], folder: ResultsFolder)
     return _save(fig, folder, "fig5_flap_deflection.png")
 
 
-def fan_plot(fan: Mapping[str, np.ndarray], folder: ResultsFolder, max_harmonic: int = 8) -> Path:
+TYPE_COLOR = {"flap": "tab:blue", "lag": "tab:orange", "torsion": "tab:green", "axial": "tab:red"}
+
+
+def fan_plot(
+    fan: Mapping[str, np.ndarray],
+    folder: ResultsFolder,
+    max_harmonic: int = 8,
+    types: Sequence[str] | None = None,
+) -> Path:
+    """Frequencies against rotor speed; `types` (mode type of each ascending mode at the
+    nominal speed) colours the lines and labels them."""
     fig, ax = plt.subplots(figsize=(6, 5))
     om = np.asarray(fan["omega_rad_s"])
-    for k, v in fan.items():
-        if k.startswith("mode"):
-            ax.plot(om, v, "o-", ms=3)
+    labelled: set[str] = set()
+    for i, (k, v) in enumerate((k, v) for k, v in fan.items() if k.startswith("mode")):
+        t = types[i] if types is not None and i < len(types) else None
+        label = t if t is not None and t not in labelled else None
+        if label:
+            labelled.add(label)
+        ax.plot(om, v, "o-", ms=3, color=TYPE_COLOR.get(t or "", None), label=label)
     top = np.nanmax(om) if om.size else 1.0
     x = np.linspace(0, top, 2)
     for n in range(1, max_harmonic + 1):
@@ -81,6 +95,8 @@ def fan_plot(fan: Mapping[str, np.ndarray], folder: ResultsFolder, max_harmonic:
     ax.set_ylabel("natural frequency, rad/s")
     ax.set_title("Fan plot")
     ax.grid(True, alpha=0.3)
+    if labelled:
+        ax.legend(title="mode type at nominal speed", fontsize=8, title_fontsize=8)
     return _save(fig, folder, "fan_plot.png")
 
 
@@ -231,7 +247,8 @@ def plot_result(res: Any, folder: ResultsFolder) -> list[Path]:
     elif res.kind == "fig5_actuator":
         out.append(fig5_flap_deflection(res.tables["flap_deflection.csv"], folder))
     elif res.kind == "modes":
-        out.append(fan_plot(res.tables["fan.csv"], folder))
+        types = [m["type"] for m in res.summary.get("modes", [])]
+        out.append(fan_plot(res.tables["fan.csv"], folder, types=types))
     elif res.kind == "closed_loop":
         out.append(
             closed_loop_history(
