@@ -46,6 +46,23 @@ from fmpy.fmi2 import (
     fmi2Terminated,
 )
 
+
+def run_in_child(script: str, func: str, timeout: float = 600, **kwargs: Any) -> Any:
+    """Runs ``func(**kwargs)`` of the test file ``script`` in a child Python process (the file
+    ends with the ``__main__`` hook that prints ``RESULT <json>``) and returns that result, so
+    a crash in an FMU cannot take pytest down with it."""
+    proc = subprocess.run(
+        [sys.executable, os.path.abspath(script), func, json.dumps(kwargs)],
+        check=False, capture_output=True, text=True, timeout=timeout,
+    )
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
+    if proc.returncode != 0 or not lines:
+        how = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit code {proc.returncode}"
+        raise AssertionError(f"{func} crashed or failed in the child process ({how}):\n"
+                             f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return json.loads(lines[-1][len("RESULT "):])
+
+
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 
 # logger(env, instanceName, status, category, message, <first vararg>)

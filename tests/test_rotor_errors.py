@@ -20,9 +20,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
-import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -156,17 +154,8 @@ def child_ops(ops: list[list[Any]], resource_uri: str | None | bool = True,
 
 
 def in_child(func: str, **kwargs: Any) -> Any:
-    """Runs ``func(**kwargs)`` of this file in a child process; its JSON result here."""
-    proc = subprocess.run(
-        [sys.executable, os.path.abspath(__file__), func, json.dumps(kwargs)],
-        check=False, capture_output=True, text=True, timeout=300,
-    )
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
-    if proc.returncode != 0 or not lines:
-        how = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit code {proc.returncode}"
-        raise AssertionError(f"{func} crashed or failed in the child process ({how}):\n"
-                             f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    return json.loads(lines[-1][len("RESULT "):])
+    """``func(**kwargs)`` of this file in a child process (fmi_checks.run_in_child)."""
+    return fc.run_in_child(__file__, func, timeout=300, **kwargs)
 
 
 # ---------------------------------------------------------------------------------------------

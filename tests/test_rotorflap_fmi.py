@@ -26,9 +26,7 @@ from __future__ import annotations
 
 import ctypes
 import json
-import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -125,16 +123,8 @@ def child_foreign_states() -> dict[str, int]:
 
 
 def in_child(func: str, **kwargs: Any) -> Any:
-    proc = subprocess.run(
-        [sys.executable, os.path.abspath(__file__), func, json.dumps(kwargs)],
-        check=False, capture_output=True, text=True, timeout=600,
-    )
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
-    if proc.returncode != 0 or not lines:
-        how = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit code {proc.returncode}"
-        raise AssertionError(f"{func} failed in the child process ({how}):\n"
-                             f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    return json.loads(lines[-1][len("RESULT "):])
+    """``func(**kwargs)`` of this file in a child process (fmi_checks.run_in_child)."""
+    return fc.run_in_child(__file__, func, timeout=600, **kwargs)
 
 
 # ---------------------------------------------------------------------------------------------
