@@ -325,8 +325,6 @@ static fmi2Status get_values(fmi2Component c, VarType t, const char *fname,
 {
     ENTER(C_GET, fname);
     if (!check_args(inst, fname, vr, nvr, values)) return fmi2Error;
-    fmi2Status rs = fmu_refresh_outputs(inst, fname);
-    if (rs != fmi2OK) return rs;
     for (size_t j = 0; j < nvr; j++) {
         int i = 0;
         const VarDesc *v = lookup(inst->info, t, vr[j], &i);
@@ -334,6 +332,10 @@ static fmi2Status get_values(fmi2Component c, VarType t, const char *fname,
             ERR(inst, "%s: no %s variable has value reference %u", fname, fmu_type_name(t),
                 (unsigned)vr[j]);
             return fmi2Error;
+        }
+        if (v->causality == CAUS_OUTPUT) { /* outputs on demand: what is read */
+            fmi2Status rs = fmu_refresh_outputs(inst, fname, v, i);
+            if (rs != fmi2OK) return rs;
         }
         const void *p = fmu_addr(inst->data, v, i);
         switch (t) {
@@ -431,7 +433,7 @@ static fmi2Status set_values(fmi2Component c, VarType t, const char *fname,
         if (!ok) return fmi2Error;
     }
     /* the pending outputs of the last step belong to the inputs it was taken with */
-    fmi2Status rs = fmu_refresh_outputs(inst, fname);
+    fmi2Status rs = fmu_refresh_outputs(inst, fname, NULL, -1);
     if (rs != fmi2OK) return rs;
     int refresh = 0;
     for (size_t j = 0; j < nvr; j++) {
@@ -618,32 +620,38 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 
 /* ---- finite outputs -------------------------------------------------- */
 
-/* withCalculated: the calculatedParameters too (they change only in initialization) */
-static int outputs_finite(ModelInstance *inst, const char *fname, int withCalculated)
+/* Every element of the Real variable v finite; otherwise logs the first that is not */
+static int var_finite(ModelInstance *inst, const char *fname, const VarDesc *v)
+{
+    const double *xs = (const double *)fmu_addr(inst->data, v, 0);
+    if (fmu_all_finite(xs, v->count)) return 1; /* the usual case, in one pass */
+    for (int i = 0; i < v->count; i++) {
+        double x = xs[i];
+        if (isfinite(x)) continue;
+        char name[300];
+        ERR(inst, "%s: output %s = %g is not finite (the model diverged or an input is "
+            "out of its physical range); the instance is in the error state", fname,
+            elem_name(v, i, name, sizeof name), x);
+        return 0;
+    }
+    return 1;
+}
+
+/* Every Real output and calculatedParameter (they change only in initialization) finite */
+static int outputs_finite(ModelInstance *inst, const char *fname)
 {
     const ModelInfo *mi = inst->info;
     for (size_t k = 0; k < mi->nVariables; k++) {
         const VarDesc *v = &mi->variables[k];
         if (v->type != VT_REAL ||
-            (v->causality != CAUS_OUTPUT &&
-             !(withCalculated && v->causality == CAUS_CALCULATED_PARAMETER)))
+            (v->causality != CAUS_OUTPUT && v->causality != CAUS_CALCULATED_PARAMETER))
             continue;
-        const double *xs = (const double *)fmu_addr(inst->data, v, 0);
-        if (fmu_all_finite(xs, v->count)) continue; /* the usual case, in one pass */
-        for (int i = 0; i < v->count; i++) {
-            double x = xs[i];
-            if (isfinite(x)) continue;
-            char name[300];
-            ERR(inst, "%s: output %s = %g is not finite (the model diverged or an input is "
-                "out of its physical range); the instance is in the error state", fname,
-                elem_name(v, i, name, sizeof name), x);
-            return 0;
-        }
+        if (!var_finite(inst, fname, v)) return 0;
     }
     return 1;
 }
 
-fmi2Status fmu_refresh_outputs(ModelInstance *inst, const char *fname)
+fmi2Status fmu_refresh_outputs(ModelInstance *inst, const char *fname, const VarDesc *v, int i)
 {
     if (!inst->info->updateOutputs) return fmi2OK;
     /* pending outputs exist only after a successful step (the error state keeps the last
@@ -652,18 +660,19 @@ fmi2Status fmu_refresh_outputs(ModelInstance *inst, const char *fname)
         inst->state != ST_TERMINATED)
         return fmi2OK;
     int updated = 0;
-    ModelStatus st = inst->info->updateOutputs(inst, inst->data, &updated);
+    ModelStatus st = inst->info->updateOutputs(inst, inst->data, v, i, &updated);
     if (st >= MS_ERROR) {
         ERR(inst, "%s: the model failed to compute its outputs at t = %.17g", fname, inst->time);
         return model_failed(inst, st);
     }
-    if (updated && !outputs_finite(inst, fname, 0)) return model_failed(inst, MS_ERROR);
+    if (updated && v && v->type == VT_REAL && !var_finite(inst, fname, v))
+        return model_failed(inst, MS_ERROR);
     return fmi2OK;
 }
 
 int fmu_outputs_finite(ModelInstance *inst, const char *fname)
 {
-    return outputs_finite(inst, fname, 1);
+    return outputs_finite(inst, fname);
 }
 
 /* ---- FMU state: see fmu_state.c; the entry points check the state here. */

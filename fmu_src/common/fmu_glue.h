@@ -57,10 +57,11 @@ uint64_t fmu_checksum(const void *p, size_t n);
  * "fname: output NAME = VALUE is not finite" and returns 0. */
 int fmu_outputs_finite(ModelInstance *inst, const char *fname);
 
-/* Outputs on demand (ModelInfo.updateOutputs): computes the model's pending outputs after a
- * step and checks them finite; on failure the instance goes to the error state and
- * fmi2Error is returned.  fmi2OK when nothing was pending or the model has no hook. */
-fmi2Status fmu_refresh_outputs(ModelInstance *inst, const char *fname);
+/* Outputs on demand (ModelInfo.updateOutputs): before element i of v is read after a step,
+ * has the model compute it if pending and checks v finite; v == NULL: before an input is
+ * set.  On failure the instance goes to the error state and fmi2Error is returned.  fmi2OK
+ * when nothing was pending or the model has no hook. */
+fmi2Status fmu_refresh_outputs(ModelInstance *inst, const char *fname, const VarDesc *v, int i);
 
 /* GUID: a 128-bit hash of the model identifier and the variable table
  * (names, value references, counts, types, causalities, variabilities),

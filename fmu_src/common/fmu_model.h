@@ -187,18 +187,22 @@ typedef struct {
     int usesResources;
 
     /* Outputs on demand.  NULL: doStep leaves every output current and the glue checks
-     * them finite after each step.  Otherwise doStep may leave the outputs pending (a flag
-     * in the model's own data, so it travels with the FMU state) and the glue calls this
-     * before it hands out or overwrites a value after a step: before fmi2Get* (any type),
-     * and before fmi2Set* in step mode (the outputs belong to the inputs of the step that
-     * made them; an FMU state keeps the flag and those inputs, so a restored state computes
-     * the same outputs).  It computes the pending
-     * outputs, sets *updated nonzero when it did, and returns MS_ERROR (after logging the
-     * reason) when it cannot; the glue then checks every Real output finite, and either
-     * failure moves the instance to the error state and the call returns fmi2Error, so no
-     * non-finite value is ever returned with fmi2OK.  After a failed step the model must
-     * clear its flag (the outputs stay those last computed). */
-    ModelStatus (*updateOutputs)(ModelInstance *inst, void *data, int *updated);
+     * them finite after each step.  Otherwise doStep may leave the outputs pending (flags
+     * in the model's own data, so they travel with the FMU state) and the glue calls this
+     * after a step before it hands out or overwrites a value: before fmi2Get* with each
+     * output element read (variable v, element index 0-based; any type), and before fmi2Set*
+     * with v = NULL and index -1 (the outputs belong to the inputs of the
+     * step that made them: the model computes its pending outputs then, or keeps those
+     * inputs in its data to compute them later; an FMU state keeps the flags and those
+     * inputs, so a restored state computes the same outputs).  It computes what the element
+     * needs (at least it; the model may compute only its group), sets *updated nonzero when
+     * it did, and returns MS_ERROR (after logging the reason) when it cannot; the glue then
+     * checks v finite, and either failure moves the instance to the error state and the
+     * call returns fmi2Error, so no non-finite value is ever returned with fmi2OK (the
+     * model checks the rest of what it computed).  After a failed step the model must
+     * clear its flags (the outputs stay those last computed). */
+    ModelStatus (*updateOutputs)(ModelInstance *inst, void *data, const VarDesc *v, int index,
+                                 int *updated);
 } ModelInfo;
 
 /* A model calls this (from doStep) when it wants the simulation to end:

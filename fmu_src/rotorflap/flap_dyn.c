@@ -9,6 +9,7 @@
  */
 #include "flap_dyn.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "flap_dyn_generated.h"
@@ -21,4 +22,36 @@ void flap_section_matrices(double x, double theta, double precone, double d, dou
     }
     memset(out, 0, sizeof *out);
     flap_generated_fill(x, theta, precone, d, s_f, i_f, omega, out);
+}
+
+void flap_section_coupling(double x, double theta, double precone, double d, double s_f,
+                           double i_f, double omega, FlapSectionMatrices *out)
+{
+    for (int i = 0; i < FQ_N; i++) {
+        out->M[i][FQ_D] = out->M[FQ_D][i] = 0.0;
+        out->G[i][FQ_D] = out->G[FQ_D][i] = 0.0;
+        out->K[i][FQ_D] = out->K[FQ_D][i] = 0.0;
+    }
+    out->F[FQ_D] = 0.0;
+    flap_generated_fill(x, theta, precone, d, s_f, i_f, omega, out);
+}
+
+/* The W-row entries, with flap_generated_fill's own expressions for them (c0 .. c25 there;
+ * tests/test_flap_dyn.py checks them bit for bit against flap_section_matrices) */
+void flap_vertical_coupling(double theta, double precone, double s_f, double omega, double *m,
+                            double *g, double *k)
+{
+    const double c0 = sin(theta);
+    const double c1 = c0*s_f;
+    const double c2 = cos(theta);
+    const double c3 = c2*s_f;
+    const double c4 = -c3;
+    const double c8 = c1*omega;
+    const double c10 = sin(precone);
+    const double c13 = c10*c8;
+    const double c21 = pow(omega, 2);
+    const double c25 = pow(c10, 2)*c21*c3;
+    *m = c4;
+    *g = c13 - (-c13);
+    *k = c25;
 }

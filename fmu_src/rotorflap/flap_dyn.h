@@ -39,4 +39,16 @@ typedef struct {
 void flap_section_matrices(double x, double theta, double precone, double d, double s_f,
                            double i_f, double omega, FlapSectionMatrices *out);
 
+/* The same entries of the flap row and column (FQ_D) and F[FQ_D], the only nonzero ones,
+ * without clearing the rest of *out (left as it is): for the loads, which read only those. */
+void flap_section_coupling(double x, double theta, double precone, double d, double s_f,
+                           double i_f, double omega, FlapSectionMatrices *out);
+
+/* The flap's coupling into the blade-normal (w) row alone, for the vertical hub force:
+ * m = M[FQ_W][FQ_D], g = G[FQ_W][FQ_D] - G[FQ_D][FQ_W], k = K[FQ_W][FQ_D] of
+ * flap_section_matrices at the same arguments (they do not depend on x, d, i_f), the same
+ * bits, from one sine and cosine of theta. */
+void flap_vertical_coupling(double theta, double precone, double s_f, double omega, double *m,
+                            double *g, double *k);
+
 #endif

@@ -19,9 +19,13 @@ typedef struct {
     RotorInputs in;
     RotorOutputs out;
     int nb;
-    /* nonzero when doStep advanced the rotor and out/wake outputs are not yet computed
-     * (outputs on demand: update_outputs, called by the glue before a value is read) */
-    int outputsPending;
+    /* outputs on demand: the groups (RO_* of rotor.h, OUT_WAKE) that doStep advanced past
+     * and that are not yet computed; update_outputs, called by the glue before a value is
+     * read, computes the group of that value only.  inStep: the inputs of the step that made
+     * them, kept (inStepKept) when an input is set before they are all read. */
+    unsigned outputsPending;
+    int inStepKept;
+    RotorInputs inStep;
     int rootType;
     int aeroModel;
     double liftSlope, cd0, cd2, cm0;
@@ -575,6 +579,7 @@ static ModelStatus initialize(ModelInstance *inst, void *data, const char *resou
     }
     d->startTime = startTime;
     d->outputsPending = 0;
+    d->inStepKept = 0;
     if (rotor_init(r, p, &d->in, 0.0, err, sizeof(err))) {
         fmu_log(inst, LOG_ERROR, MS_ERROR, "%s", err);
         return MS_ERROR;
@@ -605,7 +610,7 @@ static ModelStatus initialize(ModelInstance *inst, void *data, const char *resou
             d->shapePhi[k * RF_SHAPE_POINTS + j] = r->shapePhi[k][j];
         }
     /* initial accelerations consistent with the state: one zero-length evaluation */
-    rotor_outputs(r, p, &d->in, &d->out);
+    rotor_outputs(r, p, &d->in, &d->out, RO_ALL);
     wake_outputs(d);
     fmu_log(inst, LOG_EVENTS, MS_OK,
             "initialized: %d modes (first %.3f /rev), %d stations, %d steps/rev", r->nm,
@@ -613,23 +618,52 @@ static ModelStatus initialize(ModelInstance *inst, void *data, const char *resou
     return MS_OK;
 }
 
-/* Outputs on demand (ModelInfo.updateOutputs): the full pass over the blades (their air
- * loads at the state reached, the hub and gauge loads) runs once per communication point
- * that is read, not once per doStep.  Never publishes a non-finite output: the state can
- * overflow in the products of the loads while staying finite, and then the outputs last
- * computed stay and the read fails. */
-static ModelStatus update_outputs(ModelInstance *inst, void *data, int *updated)
+enum { OUT_WAKE = 64, OUT_ALL = RO_ALL | OUT_WAKE };
+
+/* The output group of element i of a variable (i < 0: of all its elements; 0: not an output
+ * computed on demand) */
+static unsigned output_group(const VarDesc *v, int i)
 {
-    ModelData *d = (ModelData *)data;
-    *updated = 0;
-    if (!d->outputsPending) return MS_OK;
-    d->outputsPending = 0;
+    if (v->causality != CAUS_OUTPUT || v->variability == VAR_CONSTANT) return 0;
+    const size_t o = v->offset;
+#define IN_FIELD(f) (o >= OFF(f) && o < OFF(f) + sizeof(((const ModelData *)0)->f))
+    if (IN_FIELD(out.hubForce))
+        return i == 2 ? RO_HUB_VERTICAL : i < 0 ? RO_HUB | RO_HUB_VERTICAL : RO_HUB;
+    if (IN_FIELD(out.hubMoment)) return RO_HUB;
+    if (IN_FIELD(out.tipFlap) || IN_FIELD(out.tipLag) || IN_FIELD(out.tipTwist) ||
+        IN_FIELD(out.gaugeFlapMoment) || IN_FIELD(out.gaugeChordMoment) ||
+        IN_FIELD(out.gaugeTorsionMoment) || IN_FIELD(out.stationInflow) ||
+        IN_FIELD(out.stationNormalForce))
+        return RO_BLADE1;
+    if (IN_FIELD(out.flapDeflection) || IN_FIELD(out.flapRate) || IN_FIELD(out.hingeMoment) ||
+        IN_FIELD(out.actuatorPower) || IN_FIELD(out.actuatorMoment) ||
+        IN_FIELD(out.hingeStiffness) || IN_FIELD(out.hingeDamping))
+        return RO_FLAP;
+    if (IN_FIELD(out.jacobiIntegral)) return RO_ENERGY;
+    if (IN_FIELD(out)) return RO_STATUS;
+    return OUT_WAKE;
+#undef IN_FIELD
+}
+
+/* Outputs on demand (ModelInfo.updateOutputs).  Before a value of v is read: computes v's
+ * group if a step left it pending (the force summation over the blades only when a hub load
+ * is read, blade 1's gauges and stations only when one of those is, and so on), at the state
+ * reached and with the inputs of that step.  Before an input is set (v == NULL): keeps those
+ * inputs, so the pending groups need not be computed now.  Never publishes a non-finite
+ * output: the state can overflow in the products of the loads while staying finite, and then
+ * the outputs last computed stay and the read fails. */
+static ModelStatus compute_groups(ModelInstance *inst, ModelData *d, unsigned g)
+{
+    if (g & RO_HUB) g |= RO_HUB_VERTICAL & d->outputsPending; /* hub.force[3] is computed too */
+    d->outputsPending &= ~g;
     const RotorOutputs prev = d->out;
-    rotor_outputs(&d->rotor, &d->p, &d->in, &d->out);
-    wake_outputs(d);
+    if (g & RO_ALL)
+        rotor_outputs(&d->rotor, &d->p, d->inStepKept ? &d->inStep : &d->in, &d->out, g & RO_ALL);
+    if (g & OUT_WAKE) wake_outputs(d);
     for (size_t k = 0; k < sizeof(VARIABLES) / sizeof(VARIABLES[0]); k++) {
         const VarDesc *v = &VARIABLES[k];
-        if (v->type != VT_REAL || v->causality != CAUS_OUTPUT) continue;
+        if (v->type != VT_REAL || v->causality != CAUS_OUTPUT || !(output_group(v, -1) & g))
+            continue;
         const double *x = (const double *)((const char *)d + v->offset);
         if (fmu_all_finite(x, v->count)) continue;
         for (int i = 0; i < v->count; i++) {
@@ -645,8 +679,26 @@ static ModelStatus update_outputs(ModelInstance *inst, void *data, int *updated)
             return MS_ERROR;
         }
     }
-    *updated = 1;
     return MS_OK;
+}
+
+static ModelStatus update_outputs(ModelInstance *inst, void *data, const VarDesc *what,
+                                  int index, int *updated)
+{
+    ModelData *d = (ModelData *)data;
+    *updated = 0;
+    if (!d->outputsPending) return MS_OK;
+    if (!what) {
+        if (!d->inStepKept) {
+            d->inStep = d->in;
+            d->inStepKept = 1;
+        }
+        return MS_OK;
+    }
+    const unsigned g = output_group(what, index) & d->outputsPending;
+    if (!g) return MS_OK;
+    *updated = 1;
+    return compute_groups(inst, d, g);
 }
 
 static ModelStatus do_step(ModelInstance *inst, void *data, double t, double h)
@@ -664,10 +716,10 @@ static ModelStatus do_step(ModelInstance *inst, void *data, double t, double h)
             fmu_log(inst, LOG_ERROR, MS_ERROR, "%s", err);
         return MS_ERROR;
     }
-    d->outputsPending = 1;
+    d->outputsPending = OUT_ALL;
+    d->inStepKept = 0;
     if (d->rotor.trimStalled && !wasStalled) {
-        int updated;
-        if (update_outputs(inst, d, &updated) != MS_OK) return MS_ERROR;
+        if (compute_groups(inst, d, RO_STATUS) != MS_OK) return MS_ERROR;
         fmu_log(inst, LOG_WARNING, MS_WARNING,
                 "trim: trim.targetCTsigma = %g is beyond blade stall: the thrust fell as the "
                 "collective rose above %.2f deg, where C_T/sigma = %.4f; the collective is held "

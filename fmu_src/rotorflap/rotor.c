@@ -210,11 +210,6 @@ static inline void control_pitch_sc(const Rotor *r, double omega, double s, doub
     *thdd = -omega * omega * (r->theta1c * c + r->theta1s * s);
 }
 
-static void control_pitch(const Rotor *r, double omega, double psi, double *th, double *thd,
-                          double *thdd)
-{
-    control_pitch_sc(r, omega, sin(psi), cos(psi), th, thd, thdd);
-}
 
 
 static const int FQ_TO_SH[6] = {SH_U, SH_V, SH_W, SH_V1, SH_W1, SH_PHI};
@@ -386,19 +381,20 @@ static void station_sums(const Rotor *r, int n, const double *z, const double *z
     for (int sp = 0; 2 * sp < n; sp++) {
         double a[6][2], ad[4][2], add[6][2];
 #if defined(__GNUC__)
+        /* z and zd, then zdd: 10 and 6 accumulators, which stay in the 16 SSE registers */
         RfPair va[6], vad[4], vadd[6];
         for (int c = 0; c < 6; c++) va[c] = vadd[c] = PAIR_SET(0.0, 0.0);
         for (int c = 0; c < 4; c++) vad[c] = PAIR_SET(0.0, 0.0);
         for (int m = 0; m < nm; m++) {
             const double(*q)[2] = r->stPairQ[sp][m];
             const RfPair x = PAIR_SET(z[m], z[m]), xd = PAIR_SET(zd[m], zd[m]);
-            const RfPair xdd = PAIR_SET(zdd[m], zdd[m]);
-            for (int c = 0; c < 6; c++) {
-                const RfPair qc = PAIR_LOAD(q[ZC[c]]);
-                va[c] += qc * x;
-                vadd[c] += qc * xdd;
-            }
+            for (int c = 0; c < 6; c++) va[c] += PAIR_LOAD(q[ZC[c]]) * x;
             for (int c = 0; c < 4; c++) vad[c] += PAIR_LOAD(q[DC[c]]) * xd;
+        }
+        for (int m = 0; m < nm; m++) {
+            const double(*q)[2] = r->stPairQ[sp][m];
+            const RfPair xdd = PAIR_SET(zdd[m], zdd[m]);
+            for (int c = 0; c < 6; c++) vadd[c] += PAIR_LOAD(q[ZC[c]]) * xdd;
         }
         for (int j = 0; j < 2; j++) {
             for (int c = 0; c < 6; c++) {
@@ -758,7 +754,7 @@ static int n_solve(const Rotor *r, const RotorParams *p)
 }
 
 static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in,
-                            RotorOutputs *out);
+                            RotorOutputs *out, unsigned groups);
 
 /* Stations: midpoints of equal segments from the root offset to B R and from B R to the tip
  * (B = aero.tipLoss), so the tip-loss cut at B R is a segment boundary wherever the stations
@@ -1406,23 +1402,258 @@ static double foreshortening_at(const Rotor *r, const RotorParams *p, const Fore
     return u0;
 }
 
+/* cos, sin of the section pitch th + twist + phi at station s, as in blade_forcing (sum
+ * formulas, tables, series): cth0, sth0 those of th */
+static inline void station_pitch_cs(const Rotor *r, int s, double cth0, double sth0, double phi,
+                                    double *ct, double *st)
+{
+    double cph, sph;
+    airfoil_sincos_small(phi, &sph, &cph);
+    const double cx = cth0 * r->stCosTheta[s] - sth0 * r->stSinTheta[s];
+    const double sx = sth0 * r->stCosTheta[s] + cth0 * r->stSinTheta[s];
+    *ct = cx * cph - sx * sph;
+    *st = sx * cph + cx * sph;
+}
+
+/* the blade-normal load of station s's segment: inertia (m, cg offset eg, accelerations wdd
+ * and thxdd, pitch cosine ct) and air load Fz, times the segment length w */
+static inline double station_fz(double m, double eg, double w, double wdd, double ct,
+                                double thxdd, double Fz)
+{
+    double fz = -m * (wdd + eg * ct * thxdd);
+    fz *= w;
+    fz += w * Fz;
+    return fz;
+}
+
+/* the same of a flap point (mwd, gwd, kwd: its coupling M[W][D], G[W][D] - G[D][W],
+ * K[W][D] of flap_dyn.h; Qd, Qdd, Qv: flap rate, acceleration and deflection; w: its span;
+ * Fz: its air load) */
+static inline double flap_point_fz(double mwd, double gwd, double kwd, double Qv, double Qd,
+                                   double Qdd, double w, double Fz)
+{
+    const double gl = -(mwd * Qdd + gwd * Qd + kwd * Qv) * w;
+    return gl + w * Fz;
+}
+
+/* The vertical force of one blade, F[2] of blade_loads with the same operations: only the
+ * modal sums it needs (phi, w'' and phi''), two stations at a time */
+static double blade_vertical_force(const Rotor *r, const RotorParams *p, const BladeState *bs,
+                                   double th, double thdd, const BladeAirLoads *al)
+{
+    const int nm = r->nm, n = p->nStations;
+    const double cth0 = cos(th), sth0 = sin(th);
+    double Fz = 0.0;
+    for (int sp = 0; 2 * sp < n; sp++) {
+        double ph[2], wdd[2], phdd[2];
+#if defined(__GNUC__)
+        RfPair a = PAIR_SET(0.0, 0.0), b = a, c = a;
+        for (int m = 0; m < nm; m++) {
+            const double(*q)[2] = r->stPairQ[sp][m];
+            const RfPair x = PAIR_SET(bs->z[m], bs->z[m]), xdd = PAIR_SET(bs->zdd[m], bs->zdd[m]);
+            a += PAIR_LOAD(q[PQ_PHI]) * x;
+            b += PAIR_LOAD(q[PQ_W]) * xdd;
+            c += PAIR_LOAD(q[PQ_PHI]) * xdd;
+        }
+        for (int j = 0; j < 2; j++) {
+            ph[j] = PAIR_LANE(a, j);
+            wdd[j] = PAIR_LANE(b, j);
+            phdd[j] = PAIR_LANE(c, j);
+        }
+#else
+        for (int j = 0; j < 2; j++) {
+            ph[j] = wdd[j] = phdd[j] = 0.0;
+            for (int m = 0; m < nm; m++) {
+                const double(*q)[2] = r->stPairQ[sp][m];
+                ph[j] += q[PQ_PHI][j] * bs->z[m];
+                wdd[j] += q[PQ_W][j] * bs->zdd[m];
+                phdd[j] += q[PQ_PHI][j] * bs->zdd[m];
+            }
+        }
+#endif
+        for (int j = 0; j < 2 && 2 * sp + j < n; j++) {
+            const int s = 2 * sp + j;
+            const SectionProps *sec = &r->stProps[s];
+            double ct, st;
+            station_pitch_cs(r, s, cth0, sth0, ph[j], &ct, &st);
+            Fz += station_fz(sec->mass, sec->cg_offset, r->stW[s], wdd[j], ct, thdd + phdd[j],
+                             al->Fz[s]);
+        }
+    }
+    if (!p->flapEnabled) return Fz;
+    const double sf = p->flapFirstMoment / p->flapSpan;
+    for (int g = 0; g < RF_FLAP_POINTS; g++) {
+        double mwd, gwd, kwd;
+        flap_vertical_coupling(th + r->fpTheta[g], p->precone, sf, p->omega, &mwd, &gwd, &kwd);
+        Fz += flap_point_fz(mwd, gwd, kwd, bs->z[nm], bs->zd[nm], bs->zdd[nm], r->fpW[g],
+                            al->fpFz[g]);
+    }
+    return Fz;
+}
+
+/* The force summation over one blade in the rotating frame about the hub centre: the
+ * inertial loads of the stations and flap points at the state reached plus the air loads al,
+ * into F and Mo; with nG > 0 also the moments about the blade's first nG gauge points (gM,
+ * blade 1's outputs).  th, thdd: the blade's control pitch and its second derivative. */
+static void blade_loads(const Rotor *r, const RotorParams *p, const BladeState *bs, double th,
+                        double thdd, const BladeAirLoads *al, int nG, double F[3], double Mo[3],
+                        double gM[][3])
+{
+    const int nm = r->nm;
+    const double Om = p->omega, R = p->radius;
+    const double cth0 = cos(th), sth0 = sin(th);
+    for (int i = 0; i < 3; i++) F[i] = Mo[i] = 0.0;
+    double gpos[RF_MAX_GAUGES][3];
+    double ks[RF_MAX_STATIONS][3][SH_N];
+    station_sums(r, p->nStations, bs->z, bs->zd, bs->zdd, ks);
+    Foreshortening fs;
+    foreshortening(r, p, ks, &fs);
+    for (int g = 0; g < nG; g++) {
+        gM[g][0] = gM[g][1] = gM[g][2] = 0.0;
+        gpos[g][0] = p->gaugeRadius[g] * R + msum(&r->gaugeShape[g], SH_U, bs->z, nm) +
+                     foreshortening_at(r, p, &fs, p->gaugeRadius[g] * R);
+        gpos[g][1] = msum(&r->gaugeShape[g], SH_V, bs->z, nm);
+        gpos[g][2] = msum(&r->gaugeShape[g], SH_W, bs->z, nm);
+    }
+    for (int s = 0; s < p->nStations; s++) {
+        const SectionProps *sp = &r->stProps[s];
+        const double x = r->stX[s], w = r->stW[s], m = sp->mass, eg = sp->cg_offset;
+        /* axial: elastic stretch of the modes plus the foreshortening from bending */
+        const double(*k)[SH_N] = ks[s];
+        const double u = k[0][SH_U] + fs.uf[s], v = k[0][SH_V];
+        const double ww = k[0][SH_W];
+        const double ud = k[1][SH_U] + fs.ufd[s];
+        const double vd = k[1][SH_V];
+        const double udd = k[2][SH_U] + fs.ufdd[s];
+        const double vdd = k[2][SH_V];
+        const double wdd = k[2][SH_W];
+        const double phi = k[0][SH_PHI], phidd = k[2][SH_PHI];
+        const double thxdd = thdd + phidd;
+        double ct, st;
+        station_pitch_cs(r, s, cth0, sth0, phi, &ct, &st);
+        double fx = m * Om * Om * (x + u) + 2.0 * m * Om * vd - m * udd;
+        double fy = m * Om * Om * (v + eg * ct) - 2.0 * m * Om * ud - m * (vdd - eg * st * thxdd);
+        const double fz = station_fz(m, eg, w, wdd, ct, thxdd, al->Fz[s]);
+        double mx = -sp->I_polar * (thxdd + Om * Om * st * ct) - m * eg * ct * wdd;
+        fx *= w; fy *= w; mx *= w;
+        fy += w * al->Fy[s];
+        mx += w * al->Mx[s];
+        /* the air loads act on the deflected section: its normal and chordwise axes lean
+         * by the slopes, e_z' = e_z - (w' + beta_p) e_x, e_y' = e_y - v' e_x, so lift and
+         * drag have a radial component (moderate deflection) */
+        fx -= w * ((fs.w1[s] + p->precone) * al->Fz[s] + fs.v1[s] * al->Fy[s]);
+        const double pos[3] = {x + u, v, ww};
+        F[0] += fx; F[1] += fy; F[2] += fz;
+        Mo[0] += pos[1] * fz - pos[2] * fy + mx;
+        Mo[1] += pos[2] * fx - pos[0] * fz;
+        Mo[2] += pos[0] * fy - pos[1] * fx;
+        for (int g = 0; g < nG; g++) {
+            if (x <= p->gaugeRadius[g] * R) continue;
+            double rr[3] = {pos[0] - gpos[g][0], pos[1] - gpos[g][1], pos[2] - gpos[g][2]};
+            gM[g][0] += rr[1] * fz - rr[2] * fy + mx;
+            gM[g][1] += rr[2] * fx - rr[0] * fz;
+            gM[g][2] += rr[0] * fy - rr[1] * fx;
+        }
+    }
+    /* flap: aerodynamic increments and the inertial coupling loads */
+    if (!p->flapEnabled) return;
+    const double sf = p->flapFirstMoment / p->flapSpan, jf = p->flapInertia / p->flapSpan;
+    for (int g = 0; g < RF_FLAP_POINTS; g++) {
+        const BladeShape *sh = &r->fpShape[g];
+        const double x = r->fpX[g], w = r->fpW[g];
+        FlapSectionMatrices fm;
+        flap_section_coupling(x, th + r->fpTheta[g], p->precone, r->hingeD, sf, jf, Om, &fm);
+        double Qv[FQ_N], Qd[FQ_N], Qdd[FQ_N], kf[3][SH_N];
+        modal_sums3(sh, bs->z, bs->zd, bs->zdd, nm, kf);
+        for (int i = 0; i < 6; i++) {
+            Qv[i] = kf[0][FQ_TO_SH[i]];
+            Qd[i] = kf[1][FQ_TO_SH[i]];
+            Qdd[i] = kf[2][FQ_TO_SH[i]];
+        }
+        Qv[FQ_D] = bs->z[nm]; Qd[FQ_D] = bs->zd[nm]; Qdd[FQ_D] = bs->zdd[nm];
+        /* generalized inertial load on each blade coordinate: -(M Q'' + (G-G^T) Q' + K Q - F),
+         * only the delta-involving couplings (rows 0..5, column delta) */
+        double gl[6];
+        for (int i = 0; i < 6; i++)
+            gl[i] = -(fm.M[i][FQ_D] * Qdd[FQ_D] + (fm.G[i][FQ_D] - fm.G[FQ_D][i]) * Qd[FQ_D] +
+                      fm.K[i][FQ_D] * Qv[FQ_D]) * w;
+        double fx = gl[FQ_U] - w * (Qv[FQ_W1] + p->precone) * al->fpFz[g];
+        double fy = gl[FQ_V];
+        const double fz = flap_point_fz(fm.M[FQ_W][FQ_D], fm.G[FQ_W][FQ_D] - fm.G[FQ_D][FQ_W],
+                                        fm.K[FQ_W][FQ_D], Qv[FQ_D], Qd[FQ_D], Qdd[FQ_D], w,
+                                        al->fpFz[g]);
+        double mx = gl[FQ_PHI] + w * al->fpMx[g];
+        double my = -gl[FQ_W1], mz = gl[FQ_V1];
+        const double pos[3] = {x + Qv[FQ_U] + foreshortening_at(r, p, &fs, x), Qv[FQ_V],
+                               Qv[FQ_W]};
+        F[0] += fx; F[1] += fy; F[2] += fz;
+        Mo[0] += pos[1] * fz - pos[2] * fy + mx;
+        Mo[1] += pos[2] * fx - pos[0] * fz + my;
+        Mo[2] += pos[0] * fy - pos[1] * fx + mz;
+        for (int gg = 0; gg < nG; gg++) {
+            if (x <= p->gaugeRadius[gg] * R) continue;
+            double rr[3] = {pos[0] - gpos[gg][0], pos[1] - gpos[gg][1], pos[2] - gpos[gg][2]};
+            gM[gg][0] += rr[1] * fz - rr[2] * fy + mx;
+            gM[gg][1] += rr[2] * fx - rr[0] * fz + my;
+            gM[gg][2] += rr[0] * fy - rr[1] * fx + mz;
+        }
+    }
+}
+
+/* The output groups in `groups` (RO_*) at the state reached; the other fields of out are left
+ * as they are.  One loop over the blades serves every group asked for. */
 static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in,
-                            RotorOutputs *out)
+                            RotorOutputs *out, unsigned groups)
 {
     const int nm = r->nm;
     const double Om = p->omega, R = p->radius;
     const double psi0 = Om * (r->time - r->t0);
-    memset(out, 0, sizeof(*out));
-    out->azimuth = fmod(psi0, 2.0 * PI);
-    if (out->azimuth < 0) out->azimuth += 2.0 * PI;
-    double th, thd, thdd;
+    const int hub = (groups & RO_HUB) != 0, one = (groups & RO_BLADE1) != 0;
+    const int vert = (groups & RO_HUB_VERTICAL) && !hub; /* hub.force[3] alone */
+    const int flap = (groups & RO_FLAP) && p->flapEnabled, energy = (groups & RO_ENERGY) != 0;
+    const int status = (groups & RO_STATUS) != 0;
+    if (hub) {
+        memset(out->hubForce, 0, sizeof(out->hubForce));
+        memset(out->hubMoment, 0, sizeof(out->hubMoment));
+    }
+    if (vert) out->hubForce[2] = 0.0;
+    if (one) {
+        out->tipFlap = out->tipLag = out->tipTwist = 0.0;
+        memset(out->gaugeFlapMoment, 0, sizeof(out->gaugeFlapMoment));
+        memset(out->gaugeChordMoment, 0, sizeof(out->gaugeChordMoment));
+        memset(out->gaugeTorsionMoment, 0, sizeof(out->gaugeTorsionMoment));
+        memset(out->stationInflow, 0, sizeof(out->stationInflow));
+        memset(out->stationNormalForce, 0, sizeof(out->stationNormalForce));
+    }
+    if (groups & RO_FLAP) {
+        memset(out->flapDeflection, 0, sizeof(out->flapDeflection));
+        memset(out->flapRate, 0, sizeof(out->flapRate));
+        memset(out->hingeMoment, 0, sizeof(out->hingeMoment));
+        memset(out->actuatorPower, 0, sizeof(out->actuatorPower));
+        memset(out->actuatorMoment, 0, sizeof(out->actuatorMoment));
+        memset(out->hingeStiffness, 0, sizeof(out->hingeStiffness));
+        memset(out->hingeDamping, 0, sizeof(out->hingeDamping));
+    }
     double jac = 0.0;
     double T = 0.0, Q = 0.0;
     for (int b = 0; b < RF_NB; b++) {
         const BladeState *bs = &r->b[b];
+        const int one0 = one && b == 0, loads = hub || one0;
+        /* Jacobi integral (rotating-frame energy) of the in-vacuo linear system */
+        if (energy) {
+            const int n = r->nz;
+            double e2 = 0.0;
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++)
+                    e2 += 0.5 * bs->zd[i] * r->M[i][j] * bs->zd[j] + 0.5 * bs->z[i] * r->K[i][j] * bs->z[j];
+            for (int i = 0; i < n; i++) e2 -= r->F0[i] * bs->z[i];
+            jac += e2;
+        }
+        if (!loads && !vert && !flap && !status) continue;
         const double psi = psi0 + 2.0 * PI * b / RF_NB;
-        control_pitch(r, Om, psi, &th, &thd, &thdd);
-        const double cth0 = cos(th), sth0 = sin(th);
+        const double c = cos(psi), sn = sin(psi);
+        double th, thd, thdd;
+        control_pitch_sc(r, Om, sn, c, &th, &thd, &thdd);
         /* air loads: those the step's accelerations were solved with, or (solver.outputLoads
          * = 1) re-evaluated at the state reached */
         BladeAirLoads evaluated;
@@ -1434,119 +1665,31 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
             blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &sums, &evaluated, 0.0, NULL);
             al = &evaluated;
         }
-
-        /* force summation in the rotating frame about the hub centre */
-        double F[3] = {0, 0, 0}, Mo[3] = {0, 0, 0};
-        double gM[RF_MAX_GAUGES][3];
-        memset(gM, 0, sizeof(gM));
-        double gpos[RF_MAX_GAUGES][3];
-        double ks[RF_MAX_STATIONS][3][SH_N];
-        station_sums(r, p->nStations, bs->z, bs->zd, bs->zdd, ks);
-        Foreshortening fs;
-        foreshortening(r, p, ks, &fs);
-        for (int g = 0; g < p->nGauges; g++) {
-            gpos[g][0] = p->gaugeRadius[g] * R + msum(&r->gaugeShape[g], SH_U, bs->z, nm) +
-                         foreshortening_at(r, p, &fs, p->gaugeRadius[g] * R);
-            gpos[g][1] = msum(&r->gaugeShape[g], SH_V, bs->z, nm);
-            gpos[g][2] = msum(&r->gaugeShape[g], SH_W, bs->z, nm);
-        }
-        for (int s = 0; s < p->nStations; s++) {
-            const SectionProps *sp = &r->stProps[s];
-            const double x = r->stX[s], w = r->stW[s], m = sp->mass, eg = sp->cg_offset;
-            /* axial: elastic stretch of the modes plus the foreshortening from bending */
-            const double(*k)[SH_N] = ks[s];
-            const double u = k[0][SH_U] + fs.uf[s], v = k[0][SH_V];
-            const double ww = k[0][SH_W];
-            const double ud = k[1][SH_U] + fs.ufd[s];
-            const double vd = k[1][SH_V];
-            const double udd = k[2][SH_U] + fs.ufdd[s];
-            const double vdd = k[2][SH_V];
-            const double wdd = k[2][SH_W];
-            const double phi = k[0][SH_PHI], phidd = k[2][SH_PHI];
-            const double thxdd = thdd + phidd;
-            /* cos, sin of th + twist + phi as in blade_forcing (sum formulas, tables, series) */
-            double cph, sph;
-            airfoil_sincos_small(phi, &sph, &cph);
-            const double cx = cth0 * r->stCosTheta[s] - sth0 * r->stSinTheta[s];
-            const double sx = sth0 * r->stCosTheta[s] + cth0 * r->stSinTheta[s];
-            const double ct = cx * cph - sx * sph, st = sx * cph + cx * sph;
-            double fx = m * Om * Om * (x + u) + 2.0 * m * Om * vd - m * udd;
-            double fy = m * Om * Om * (v + eg * ct) - 2.0 * m * Om * ud - m * (vdd - eg * st * thxdd);
-            double fz = -m * (wdd + eg * ct * thxdd);
-            double mx = -sp->I_polar * (thxdd + Om * Om * st * ct) - m * eg * ct * wdd;
-            fx *= w; fy *= w; fz *= w; mx *= w;
-            fz += w * al->Fz[s];
-            fy += w * al->Fy[s];
-            mx += w * al->Mx[s];
-            /* the air loads act on the deflected section: its normal and chordwise axes lean
-             * by the slopes, e_z' = e_z - (w' + beta_p) e_x, e_y' = e_y - v' e_x, so lift and
-             * drag have a radial component (moderate deflection) */
-            fx -= w * ((fs.w1[s] + p->precone) * al->Fz[s] + fs.v1[s] * al->Fy[s]);
-            const double pos[3] = {x + u, v, ww};
-            F[0] += fx; F[1] += fy; F[2] += fz;
-            Mo[0] += pos[1] * fz - pos[2] * fy + mx;
-            Mo[1] += pos[2] * fx - pos[0] * fz;
-            Mo[2] += pos[0] * fy - pos[1] * fx;
-            for (int g = 0; g < p->nGauges; g++) {
-                if (x <= p->gaugeRadius[g] * R) continue;
-                double rr[3] = {pos[0] - gpos[g][0], pos[1] - gpos[g][1], pos[2] - gpos[g][2]};
-                gM[g][0] += rr[1] * fz - rr[2] * fy + mx;
-                gM[g][1] += rr[2] * fx - rr[0] * fz;
-                gM[g][2] += rr[0] * fy - rr[1] * fx;
+        if (loads) {
+            /* force summation in the rotating frame about the hub centre, then to the fixed hub
+             * frame: e_x(rot) = (cos psi, sin psi, 0), e_y(rot) = (-sin psi, cos psi, 0) */
+            double F[3], Mo[3], gM[RF_MAX_GAUGES][3];
+            blade_loads(r, p, bs, th, thdd, al, one0 ? p->nGauges : 0, F, Mo, gM);
+            if (hub) {
+                out->hubForce[0] += c * F[0] - sn * F[1];
+                out->hubForce[1] += sn * F[0] + c * F[1];
+                out->hubForce[2] += F[2];
+                out->hubMoment[0] += c * Mo[0] - sn * Mo[1];
+                out->hubMoment[1] += sn * Mo[0] + c * Mo[1];
+                out->hubMoment[2] += Mo[2];
             }
-        }
-        /* flap: aerodynamic increments and the inertial coupling loads */
-        if (p->flapEnabled) {
-            const double sf = p->flapFirstMoment / p->flapSpan, jf = p->flapInertia / p->flapSpan;
-            for (int g = 0; g < RF_FLAP_POINTS; g++) {
-                const BladeShape *sh = &r->fpShape[g];
-                const double x = r->fpX[g], w = r->fpW[g];
-                FlapSectionMatrices fm;
-                flap_section_matrices(x, th + r->fpTheta[g], p->precone, r->hingeD, sf, jf, Om, &fm);
-                double Qv[FQ_N], Qd[FQ_N], Qdd[FQ_N], kf[3][SH_N];
-                modal_sums3(sh, bs->z, bs->zd, bs->zdd, nm, kf);
-                for (int i = 0; i < 6; i++) {
-                    Qv[i] = kf[0][FQ_TO_SH[i]];
-                    Qd[i] = kf[1][FQ_TO_SH[i]];
-                    Qdd[i] = kf[2][FQ_TO_SH[i]];
-                }
-                Qv[FQ_D] = bs->z[nm]; Qd[FQ_D] = bs->zd[nm]; Qdd[FQ_D] = bs->zdd[nm];
-                /* generalized inertial load on each blade coordinate: -(M Q'' + (G-G^T) Q' + K Q - F),
-                 * only the delta-involving couplings (rows 0..5, column delta) */
-                double gl[6];
-                for (int i = 0; i < 6; i++)
-                    gl[i] = -(fm.M[i][FQ_D] * Qdd[FQ_D] + (fm.G[i][FQ_D] - fm.G[FQ_D][i]) * Qd[FQ_D] +
-                              fm.K[i][FQ_D] * Qv[FQ_D]) * w;
-                double fx = gl[FQ_U] - w * (Qv[FQ_W1] + p->precone) * al->fpFz[g];
-                double fy = gl[FQ_V], fz = gl[FQ_W] + w * al->fpFz[g];
-                double mx = gl[FQ_PHI] + w * al->fpMx[g];
-                double my = -gl[FQ_W1], mz = gl[FQ_V1];
-                const double pos[3] = {x + Qv[FQ_U] + foreshortening_at(r, p, &fs, x), Qv[FQ_V],
-                                       Qv[FQ_W]};
-                F[0] += fx; F[1] += fy; F[2] += fz;
-                Mo[0] += pos[1] * fz - pos[2] * fy + mx;
-                Mo[1] += pos[2] * fx - pos[0] * fz + my;
-                Mo[2] += pos[0] * fy - pos[1] * fx + mz;
-                for (int gg = 0; gg < p->nGauges; gg++) {
-                    if (x <= p->gaugeRadius[gg] * R) continue;
-                    double rr[3] = {pos[0] - gpos[gg][0], pos[1] - gpos[gg][1], pos[2] - gpos[gg][2]};
-                    gM[gg][0] += rr[1] * fz - rr[2] * fy + mx;
-                    gM[gg][1] += rr[2] * fx - rr[0] * fz + my;
-                    gM[gg][2] += rr[0] * fy - rr[1] * fx + mz;
+            if (one0) {
+                for (int g = 0; g < p->nGauges; g++) {
+                    out->gaugeFlapMoment[g] = -gM[g][1];
+                    out->gaugeChordMoment[g] = gM[g][2];
+                    out->gaugeTorsionMoment[g] = gM[g][0];
                 }
             }
         }
-        /* to the fixed hub frame: e_x(rot) = (cos psi, sin psi, 0), e_y(rot) = (-sin psi, cos psi, 0) */
-        const double c = cos(psi), sn = sin(psi);
-        out->hubForce[0] += c * F[0] - sn * F[1];
-        out->hubForce[1] += sn * F[0] + c * F[1];
-        out->hubForce[2] += F[2];
-        out->hubMoment[0] += c * Mo[0] - sn * Mo[1];
-        out->hubMoment[1] += sn * Mo[0] + c * Mo[1];
-        out->hubMoment[2] += Mo[2];
+        if (vert) out->hubForce[2] += blade_vertical_force(r, p, bs, th, thdd, al);
         T += al->thrust;
         Q += al->torque;
-        if (b == 0) {
+        if (one0) {
             for (int s = 0; s < p->nStations; s++) {
                 /* the inflow now (the states the step reached), not the step's */
                 out->stationInflow[s] = point_inflow(r, p, b, s, r->stX[s], sn, c);
@@ -1555,14 +1698,9 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
             out->tipFlap = msum(&r->tipShape, SH_W, bs->z, nm);
             out->tipLag = msum(&r->tipShape, SH_V, bs->z, nm);
             out->tipTwist = msum(&r->tipShape, SH_PHI, bs->z, nm);
-            for (int g = 0; g < p->nGauges; g++) {
-                out->gaugeFlapMoment[g] = -gM[g][1];
-                out->gaugeChordMoment[g] = gM[g][2];
-                out->gaugeTorsionMoment[g] = gM[g][0];
-            }
         }
         /* flap outputs */
-        if (p->flapEnabled) {
+        if (flap) {
             const double d = bs->z[nm], dd = bs->zd[nm], ddd = bs->zdd[nm];
             double ua = 0, uad = 0, uadd = 0;
             input_at(r, r->uNow, r->uPrev, r->uPrev2, b, r->time, 2, &ua, &uad, &uadd);
@@ -1588,7 +1726,7 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
             {
                 double kh = Kff, ch = Dff;
                 if (p->rho > 0.0 && r->geomFlap.hasFlap) {
-                    const double VRs = in->advanceRatio * Om * R * sin(psi);
+                    const double VRs = in->advanceRatio * Om * R * sn;
                     for (int g = 0; g < RF_FLAP_POINTS; g++) {
                         double ut = Om * r->fpX[g] + VRs;
                         kh -= r->fpW[g] * p->rho * r->geomFlap.flap.ch_d * ut * fabs(ut);
@@ -1609,18 +1747,11 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
                 out->actuatorPower[b] = tau * dd;
             }
         }
-        /* Jacobi integral (rotating-frame energy) of the in-vacuo linear system */
-        {
-            const int n = r->nz;
-            double e2 = 0.0;
-            for (int i = 0; i < n; i++)
-                for (int j = 0; j < n; j++)
-                    e2 += 0.5 * bs->zd[i] * r->M[i][j] * bs->zd[j] + 0.5 * bs->z[i] * r->K[i][j] * bs->z[j];
-            for (int i = 0; i < n; i++) e2 -= r->F0[i] * bs->z[i];
-            jac += e2;
-        }
     }
-    out->jacobiIntegral = jac;
+    if (energy) out->jacobiIntegral = jac;
+    if (!status) return;
+    out->azimuth = fmod(psi0, 2.0 * PI);
+    if (out->azimuth < 0) out->azimuth += 2.0 * PI;
     out->thrust = T;
     out->torque = Q;
     out->power = Q * Om;
@@ -1645,7 +1776,8 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
     out->clampCount = r->clampCount;
 }
 
-void rotor_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in, RotorOutputs *out)
+void rotor_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in, RotorOutputs *out,
+                   unsigned groups)
 {
-    compute_outputs(r, p, in, out);
+    compute_outputs(r, p, in, out, groups);
 }

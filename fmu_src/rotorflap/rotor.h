@@ -245,8 +245,23 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
 int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEnd, char *err,
                size_t errlen);
 
-/* Computes the outputs at the current time (no state change). */
-void rotor_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in, RotorOutputs *out);
+/* Output groups of rotor_outputs: each is computed only when asked for (outputs on demand).
+ * RO_HUB: hubForce, hubMoment (the force summation over all blades); RO_BLADE1: blade 1's
+ * gauge moments, tip deflections, stationInflow and stationNormalForce; RO_FLAP: the flap
+ * and actuator outputs of every blade; RO_ENERGY: jacobiIntegral; RO_STATUS: everything
+ * else (azimuth, thrust, power, inflow, trim and counters: no pass over the stations);
+ * RO_HUB_VERTICAL: hubForce[2] alone (3 of the 16 modal sums per station; included in
+ * RO_HUB, with the same value). */
+enum {
+    RO_HUB = 1, RO_BLADE1 = 2, RO_FLAP = 4, RO_ENERGY = 8, RO_STATUS = 16, RO_HUB_VERTICAL = 32,
+    RO_ALL = 63
+};
+
+/* Computes the output groups `groups` (RO_*) at the current time (no state change); the
+ * fields of the other groups are left as they are.  Each value is the same whichever other
+ * groups are computed with it. */
+void rotor_outputs(const Rotor *r, const RotorParams *p, const RotorInputs *in, RotorOutputs *out,
+                   unsigned groups);
 
 /* The aerodynamic stations' radii x and segment lengths w (m) for the parameters; 0 or
  * nonzero with err (aero.tipLoss inboard of the root). */
