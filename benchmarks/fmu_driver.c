@@ -9,7 +9,8 @@
  * Parameters as vr=value (Real), vr:i=value (Integer) or vr:b=0|1 (Boolean), set in
  * initialization mode;
  * read=N reads hub.force[3] after every N-th doStep only (default 1; 0: never), to time the
- * outputs on demand.
+ * outputs on demand; reads=VR,VR,... reads those Real value references instead (one
+ * fmi2GetReal call, at most 64).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <dlfcn.h>
@@ -76,12 +77,25 @@ int main(int argc, char **argv)
     if (fmi2EnterInitializationMode(c) > fmi2Warning) return 3;
     double omega = 392.0 * 2.0 * 3.14159265358979323846 / 60.0;
     long readEvery = 1;
+    fmi2ValueReference outs[64] = {303}; /* hub.force[3] */
+    size_t nOut = 1;
     for (int i = 6; i < argc; i++) {
-        /* vr=value (Real) or vr:i=value (Integer) or read=N */
+        /* vr=value (Real) or vr:i=value (Integer) or read=N or reads=VR,VR,... */
         unsigned vr;
         double v;
         int iv;
-        if (sscanf(argv[i], "read=%d", &iv) == 1 && iv >= 0) {
+        if (strncmp(argv[i], "reads=", 6) == 0) {
+            nOut = 0;
+            for (char *s = argv[i] + 6; *s && nOut < 64;) {
+                char *end;
+                outs[nOut++] = (fmi2ValueReference)strtoul(s, &end, 10);
+                if (end == s) {
+                    fprintf(stderr, "bad argument %s\n", argv[i]);
+                    return 2;
+                }
+                s = *end == ',' ? end + 1 : end;
+            }
+        } else if (sscanf(argv[i], "read=%d", &iv) == 1 && iv >= 0) {
             readEvery = iv;
         } else if (sscanf(argv[i], "%u:b=%d", &vr, &iv) == 2) {
             fmi2Boolean x = iv ? fmi2True : fmi2False;
@@ -102,14 +116,13 @@ int main(int argc, char **argv)
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     double t = 0.0, sink = 0.0;
-    const fmi2ValueReference out = 303; /* hub.force[3] */
     for (long k = 0; k < (long)revs * spr; k++) {
         if (fmi2DoStep(c, t, h, fmi2True) > fmi2Warning) return 5;
         t += h;
         if (readEvery > 0 && (k + 1) % readEvery == 0) {
-            double y;
-            if (fmi2GetReal(c, &out, 1, &y) > fmi2Warning) return 5;
-            sink += y;
+            double y[64];
+            if (fmi2GetReal(c, outs, nOut, y) > fmi2Warning) return 5;
+            sink += y[0];
         }
     }
     clock_gettime(CLOCK_MONOTONIC, &t1);

@@ -660,6 +660,10 @@ static ModelStatus compute_groups(ModelInstance *inst, ModelData *d, unsigned g)
     if (g & RO_ALL)
         rotor_outputs(&d->rotor, &d->p, d->inStepKept ? &d->inStep : &d->in, &d->out, g & RO_ALL);
     if (g & OUT_WAKE) wake_outputs(d);
+    /* the hub loads alone (the usual read at every step): checked directly */
+    if (!(g & ~(unsigned)(RO_HUB | RO_HUB_VERTICAL)) && fmu_all_finite(d->out.hubForce, 3) &&
+        fmu_all_finite(d->out.hubMoment, 3))
+        return MS_OK;
     for (size_t k = 0; k < sizeof(VARIABLES) / sizeof(VARIABLES[0]); k++) {
         const VarDesc *v = &VARIABLES[k];
         if (v->type != VT_REAL || v->causality != CAUS_OUTPUT || !(output_group(v, -1) & g))

@@ -1349,23 +1349,7 @@ typedef struct {
     double v1[RF_MAX_STATIONS], w1[RF_MAX_STATIONS];
 } Foreshortening;
 
-/* All SH_N shape components of the modal sums of z, zd and zdd at one section, in one pass
- * over the modes (k[0][c] = sum_m q[m][c] z[m], k[1]: zd, k[2]: zdd) */
-static inline void modal_sums3(const BladeShape *sh, const double *z, const double *zd,
-                               const double *zdd, int nm, double k[3][SH_N])
-{
-    for (int c = 0; c < SH_N; c++) k[0][c] = k[1][c] = k[2][c] = 0.0;
-    for (int m = 0; m < nm; m++) {
-        const double *q = sh->q[m];
-        for (int c = 0; c < SH_N; c++) {
-            k[0][c] += q[c] * z[m];
-            k[1][c] += q[c] * zd[m];
-            k[2][c] += q[c] * zdd[m];
-        }
-    }
-}
-
-/* from the stations' modal sums ks (modal_sums3) */
+/* from the stations' modal sums ks (station_sums) */
 static void foreshortening(const Rotor *r, const RotorParams *p, double ks[][3][SH_N],
                            Foreshortening *fs)
 {
@@ -1389,17 +1373,22 @@ static void foreshortening(const Rotor *r, const RotorParams *p, double ks[][3][
     }
 }
 
-/* u_f at radius x (linear between the stations, 0 at the root offset) */
-static double foreshortening_at(const Rotor *r, const RotorParams *p, const Foreshortening *fs,
-                                double x)
+/* the first station at or outboard of radius x (nStations: none) */
+static int station_at(const Rotor *r, const RotorParams *p, double x)
 {
-    double x0 = p->blade.rootOffset, u0 = 0.0;
-    for (int s = 0; s < p->nStations; s++) {
-        if (x <= r->stX[s]) return u0 + (fs->uf[s] - u0) * (x - x0) / fmax(r->stX[s] - x0, 1e-12);
-        x0 = r->stX[s];
-        u0 = fs->uf[s];
-    }
-    return u0;
+    int s = 0;
+    while (s < p->nStations && x > r->stX[s]) s++;
+    return s;
+}
+
+/* u_f at radius x (linear between the stations, 0 at the root offset); s = station_at(x) */
+static double foreshortening_at_s(const Rotor *r, const RotorParams *p,
+                                  const Foreshortening *fs, double x, int s)
+{
+    const double x0 = s > 0 ? r->stX[s - 1] : p->blade.rootOffset;
+    const double u0 = s > 0 ? fs->uf[s - 1] : 0.0;
+    if (s == p->nStations) return u0;
+    return u0 + (fs->uf[s] - u0) * (x - x0) / fmax(r->stX[s] - x0, 1e-12);
 }
 
 /* cos, sin of the section pitch th + twist + phi at station s, as in blade_forcing (sum
@@ -1494,10 +1483,11 @@ static double blade_vertical_force(const Rotor *r, const RotorParams *p, const B
 /* The force summation over one blade in the rotating frame about the hub centre: the
  * inertial loads of the stations and flap points at the state reached plus the air loads al,
  * into F and Mo; with nG > 0 also the moments about the blade's first nG gauge points (gM,
- * blade 1's outputs).  th, thdd: the blade's control pitch and its second derivative. */
+ * blade 1's outputs).  th, thdd: the blade's control pitch and its second derivative;
+ * fpS: station_at of each flap point. */
 static void blade_loads(const Rotor *r, const RotorParams *p, const BladeState *bs, double th,
-                        double thdd, const BladeAirLoads *al, int nG, double F[3], double Mo[3],
-                        double gM[][3])
+                        double thdd, const BladeAirLoads *al, const int *fpS, int nG,
+                        double F[3], double Mo[3], double gM[][3])
 {
     const int nm = r->nm;
     const double Om = p->omega, R = p->radius;
@@ -1511,7 +1501,8 @@ static void blade_loads(const Rotor *r, const RotorParams *p, const BladeState *
     for (int g = 0; g < nG; g++) {
         gM[g][0] = gM[g][1] = gM[g][2] = 0.0;
         gpos[g][0] = p->gaugeRadius[g] * R + msum(&r->gaugeShape[g], SH_U, bs->z, nm) +
-                     foreshortening_at(r, p, &fs, p->gaugeRadius[g] * R);
+                     foreshortening_at_s(r, p, &fs, p->gaugeRadius[g] * R,
+                                         station_at(r, p, p->gaugeRadius[g] * R));
         gpos[g][1] = msum(&r->gaugeShape[g], SH_V, bs->z, nm);
         gpos[g][2] = msum(&r->gaugeShape[g], SH_W, bs->z, nm);
     }
@@ -1563,29 +1554,30 @@ static void blade_loads(const Rotor *r, const RotorParams *p, const BladeState *
         const double x = r->fpX[g], w = r->fpW[g];
         FlapSectionMatrices fm;
         flap_section_coupling(x, th + r->fpTheta[g], p->precone, r->hingeD, sf, jf, Om, &fm);
-        double Qv[FQ_N], Qd[FQ_N], Qdd[FQ_N], kf[3][SH_N];
-        modal_sums3(sh, bs->z, bs->zd, bs->zdd, nm, kf);
-        for (int i = 0; i < 6; i++) {
-            Qv[i] = kf[0][FQ_TO_SH[i]];
-            Qd[i] = kf[1][FQ_TO_SH[i]];
-            Qdd[i] = kf[2][FQ_TO_SH[i]];
+        /* the section's deflections (the loads need no blade rates: every coupling term
+         * involves the flap's own motion) */
+        double qu = 0.0, qv = 0.0, qw = 0.0, qw1 = 0.0; /* msum's, in one pass */
+        for (int m = 0; m < nm; m++) {
+            const double *q = sh->q[m];
+            qu += q[SH_U] * bs->z[m];
+            qv += q[SH_V] * bs->z[m];
+            qw += q[SH_W] * bs->z[m];
+            qw1 += q[SH_W1] * bs->z[m];
         }
-        Qv[FQ_D] = bs->z[nm]; Qd[FQ_D] = bs->zd[nm]; Qdd[FQ_D] = bs->zdd[nm];
+        const double d = bs->z[nm], dd = bs->zd[nm], ddd = bs->zdd[nm];
         /* generalized inertial load on each blade coordinate: -(M Q'' + (G-G^T) Q' + K Q - F),
          * only the delta-involving couplings (rows 0..5, column delta) */
         double gl[6];
         for (int i = 0; i < 6; i++)
-            gl[i] = -(fm.M[i][FQ_D] * Qdd[FQ_D] + (fm.G[i][FQ_D] - fm.G[FQ_D][i]) * Qd[FQ_D] +
-                      fm.K[i][FQ_D] * Qv[FQ_D]) * w;
-        double fx = gl[FQ_U] - w * (Qv[FQ_W1] + p->precone) * al->fpFz[g];
+            gl[i] = -(fm.M[i][FQ_D] * ddd + (fm.G[i][FQ_D] - fm.G[FQ_D][i]) * dd +
+                      fm.K[i][FQ_D] * d) * w;
+        double fx = gl[FQ_U] - w * (qw1 + p->precone) * al->fpFz[g];
         double fy = gl[FQ_V];
         const double fz = flap_point_fz(fm.M[FQ_W][FQ_D], fm.G[FQ_W][FQ_D] - fm.G[FQ_D][FQ_W],
-                                        fm.K[FQ_W][FQ_D], Qv[FQ_D], Qd[FQ_D], Qdd[FQ_D], w,
-                                        al->fpFz[g]);
+                                        fm.K[FQ_W][FQ_D], d, dd, ddd, w, al->fpFz[g]);
         double mx = gl[FQ_PHI] + w * al->fpMx[g];
         double my = -gl[FQ_W1], mz = gl[FQ_V1];
-        const double pos[3] = {x + Qv[FQ_U] + foreshortening_at(r, p, &fs, x), Qv[FQ_V],
-                               Qv[FQ_W]};
+        const double pos[3] = {x + qu + foreshortening_at_s(r, p, &fs, x, fpS[g]), qv, qw};
         F[0] += fx; F[1] += fy; F[2] += fz;
         Mo[0] += pos[1] * fz - pos[2] * fy + mx;
         Mo[1] += pos[2] * fx - pos[0] * fz + my;
@@ -1636,6 +1628,8 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
     }
     double jac = 0.0;
     double T = 0.0, Q = 0.0;
+    int fpS[RF_FLAP_POINTS];
+    for (int g = 0; g < RF_FLAP_POINTS; g++) fpS[g] = hub || one ? station_at(r, p, r->fpX[g]) : 0;
     for (int b = 0; b < RF_NB; b++) {
         const BladeState *bs = &r->b[b];
         const int one0 = one && b == 0, loads = hub || one0;
@@ -1669,7 +1663,7 @@ static void compute_outputs(const Rotor *r, const RotorParams *p, const RotorInp
             /* force summation in the rotating frame about the hub centre, then to the fixed hub
              * frame: e_x(rot) = (cos psi, sin psi, 0), e_y(rot) = (-sin psi, cos psi, 0) */
             double F[3], Mo[3], gM[RF_MAX_GAUGES][3];
-            blade_loads(r, p, bs, th, thdd, al, one0 ? p->nGauges : 0, F, Mo, gM);
+            blade_loads(r, p, bs, th, thdd, al, fpS, one0 ? p->nGauges : 0, F, Mo, gM);
             if (hub) {
                 out->hubForce[0] += c * F[0] - sn * F[1];
                 out->hubForce[1] += sn * F[0] + c * F[1];
