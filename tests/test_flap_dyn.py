@@ -406,3 +406,41 @@ def test_generated_header_is_reproducible() -> None:
     the committed file byte for byte."""
     committed = derive_flap.GENERATED_HEADER.read_text()
     assert derive_flap.generate_c_header() == committed
+
+
+def test_partial_couplings_equal_the_full_matrices_bit_for_bit(
+    cfun, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    """flap_section_coupling (the flap row and column only, the rest of the struct left as
+    it was) and flap_vertical_coupling (the w row: M[W][D], G[W][D] - G[D][W], K[W][D]),
+    which the hub loads on demand use, give the same bits as flap_section_matrices, the
+    reference here (its own accuracy: the tests above)."""
+    lib = ctypes.CDLL(str(_find_library(tmp_path_factory.mktemp("flapcoupling"))))
+    coupling = lib.flap_section_coupling
+    coupling.restype = None
+    coupling.argtypes = [ctypes.c_double] * 7 + [ctypes.POINTER(FlapSectionMatrices)]
+    vertical = lib.flap_vertical_coupling
+    vertical.restype = None
+    vertical.argtypes = [ctypes.c_double] * 4 + [ctypes.POINTER(ctypes.c_double)] * 3
+    rng = np.random.default_rng(20261215)
+    for _ in range(200):
+        p = _random_params(rng)
+        if rng.uniform() < 0.2:  # untwisted, zero precone, negative pitch
+            p = (p[0], -abs(p[1]), 0.0, *p[3:])
+        full = cfun(*p)
+        out = FlapSectionMatrices()
+        ctypes.memmove(ctypes.addressof(out), bytes([0xFF]) * ctypes.sizeof(out),
+                       ctypes.sizeof(out))  # NaN everywhere before the call
+        coupling(*p, ctypes.byref(out))
+        got = {"M": np.array(out.M), "G": np.array(out.G), "K": np.array(out.K)}
+        for name in "MGK":
+            np.testing.assert_array_equal(got[name][:, D], full[name][:, D], err_msg=name)
+            np.testing.assert_array_equal(got[name][D, :], full[name][D, :], err_msg=name)
+            assert np.all(np.isnan(got[name][:D, :D]))  # the rest was left as it was
+        assert np.array(out.F)[D] == full["F"][D]
+        x, theta, precone, _d, s_f, _i_f, omega = p
+        m, g, k = ctypes.c_double(), ctypes.c_double(), ctypes.c_double()
+        vertical(theta, precone, s_f, omega, ctypes.byref(m), ctypes.byref(g), ctypes.byref(k))
+        assert m.value == full["M"][W, D]
+        assert g.value == full["G"][W, D] - full["G"][D, W]
+        assert k.value == full["K"][W, D]
