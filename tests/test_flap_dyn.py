@@ -438,7 +438,7 @@ def test_partial_couplings_equal_the_full_matrices_bit_for_bit(
             np.testing.assert_array_equal(got[name][D, :], full[name][D, :], err_msg=name)
             assert np.all(np.isnan(got[name][:D, :D]))  # the rest was left as it was
         assert np.array(out.F)[D] == full["F"][D]
-        x, theta, precone, _d, s_f, _i_f, omega = p
+        _x, theta, precone, _d, s_f, _i_f, omega = p
         m, g, k = ctypes.c_double(), ctypes.c_double(), ctypes.c_double()
         vertical(theta, precone, s_f, omega, ctypes.byref(m), ctypes.byref(g), ctypes.byref(k))
         assert m.value == full["M"][W, D]
