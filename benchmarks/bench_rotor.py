@@ -40,6 +40,10 @@ OMEGA = 392.0 * 2.0 * math.pi / 60.0
 REV = 2.0 * math.pi / OMEGA
 FLIGHT = {"control.collective": math.radians(14.0), "flight.advanceRatio": 0.3,
           "flight.shaftAngle": math.radians(8.8)}
+# what the harness's closed loop reads from the rotor at every communication point
+# (harness/cosim.py): rotor.azimuth, hub.force[1..3], hub.moment[1..2]
+COUPLING = ("rotor.azimuth", "hub.force[1]", "hub.force[2]", "hub.force[3]", "hub.moment[1]",
+            "hub.moment[2]")
 
 
 def write_readme(tag: str, title: str, text: str) -> None:
@@ -89,17 +93,26 @@ class Unpacked:
         return out
 
 
+def reads_arg(un: Unpacked, names: tuple[str, ...] | None) -> list[str]:
+    """fmu_driver's reads=VR,... for these outputs (None: its default, hub.force[3])."""
+    if not names:
+        return []
+    return ["reads=" + ",".join(str(un.vars[n].valueReference) for n in names)]
+
+
 def run_c(exe: Path, un: Unpacked, params: dict, revs: int, comm: int,
-          wrap: list[str] | None = None, read: int = 1) -> float:
-    """Wall seconds per revolution; the hub force is read after every read-th doStep."""
+          wrap: list[str] | None = None, read: int = 1,
+          names: tuple[str, ...] | None = None) -> float:
+    """Wall seconds per revolution; hub.force[3] (or `names`) read after every read-th
+    doStep."""
     cmd = [*(wrap or []), str(exe), str(un.binary), str(un.dir), un.md.guid, str(revs),
-           str(comm), *un.args(params), f"read={read}"]
+           str(comm), *un.args(params), f"read={read}", *reads_arg(un, names)]
     res = subprocess.run(cmd, check=True, capture_output=True, text=True)
     return float(res.stdout.split()[0])
 
 
 def instructions_per_rev(exe: Path, un: Unpacked, params: dict, comm: int, read: int,
-                         tmp: Path) -> float:
+                         tmp: Path, names: tuple[str, ...] | None = None) -> float:
     """Instructions per revolution under callgrind: (3 revolutions - 1) / 2, so the
     initialization drops out (deterministic, whatever else the machine does)."""
     counts = []
@@ -107,7 +120,7 @@ def instructions_per_rev(exe: Path, un: Unpacked, params: dict, comm: int, read:
         out = tmp / f"ir{revs}.out"
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe),
                str(un.binary), str(un.dir), un.md.guid, str(revs), str(comm),
-               *un.args(params), f"read={read}"]
+               *un.args(params), f"read={read}", *reads_arg(un, names)]
         res = subprocess.run(cmd, check=True, capture_output=True, text=True)
         counts.append(int(re.search(r"Collected : (\d+)", res.stderr).group(1)))
     return (counts[0] - counts[1]) / 2.0
@@ -202,10 +215,14 @@ def main(argv: list[str] | None = None) -> int:
              {**FLIGHT, "aero.model": 2, "aero.unsteady": 2}, "c81ua2"),
         ]
         cases += [
-            ("communication at every internal step (360 per revolution), hub force read each",
-             "c360r1", FLIGHT, "every"),
-            ("communication at every internal step, hub force read after every tenth",
+            (("communication at every internal step (360 per revolution), hub.force[3] read "
+             "after each"), "c360r1", FLIGHT, "every"),
+            ("communication at every internal step, hub.force[3] read after every tenth",
              "c360r10", FLIGHT, "tenth"),
+            (("communication at every internal step, the harness's coupling outputs (azimuth, "
+             "3 hub forces, 2 moments) read after each"), "c360r1h", FLIGHT, "everyh"),
+            (("communication at every internal step, the coupling outputs read after every "
+             "tenth"), "c360r10h", FLIGHT, "tenthh"),
         ]
         for m in (2, 4, 12, 16):
             cases.append((f"{m} modes", "c", {**FLIGHT, "blade.nModes": m}, f"m{m}"))
@@ -223,7 +240,9 @@ def main(argv: list[str] | None = None) -> int:
                 if how == "fmpy":
                     times[key].append(run_fmpy(un, params, a.revs, a.comm))
                 elif how.startswith("c360r"):
-                    times[key].append(run_c(exe, un, params, a.revs, 360, read=int(how[5:])))
+                    times[key].append(run_c(exe, un, params, a.revs, 360,
+                                            read=int(how[5:].rstrip("h")),
+                                            names=COUPLING if how.endswith("h") else None))
                 elif how.startswith("nb"):
                     times[key].append(run_c(exe, nb_fmus[int(how[2:])], params, a.revs, a.comm))
                 else:
@@ -251,22 +270,27 @@ def main(argv: list[str] | None = None) -> int:
              f"{med['ph'] / med['default']:.2f}x; the importer (fmpy + Python) adds "
              f"{(med['fmpy'] - base) / base:.0%} at {a.comm} steps per revolution."),
             "",
-            (f"Communicating every internal step (360 doSteps per revolution, the hub force "
-             f"read after each: the outputs computed at each) costs "
-             f"{med['every'] / med['tenth']:.2f}x communicating every tenth (outputs on "
-             "demand: computed when read; the hub loads reuse the step's air loads)."),
+            (f"Communicating every internal step (360 doSteps per revolution) costs "
+             f"{med['every'] / med['tenth']:.2f}x communicating every tenth when hub.force[3] "
+             f"is read after each, {med['everyh'] / med['tenthh']:.2f}x when the harness's "
+             "coupling outputs are (outputs on demand: a read computes only its output's "
+             "group, at the state reached, with the step's air loads)."),
         ]
         if a.callgrind and shutil.which("valgrind"):
-            ir = {k: instructions_per_rev(exe, un, FLIGHT, c, rd, tmp)
-                  for k, c, rd in (("d", a.comm, 1), ("e", 360, 1), ("t", 360, 10),
-                                   ("n", 360, 0))}
+            ir = {k: instructions_per_rev(exe, un, FLIGHT, c, rd, tmp, names)
+                  for k, c, rd, names in (("d", a.comm, 1, None), ("e", 360, 1, None),
+                                          ("t", 360, 10, None), ("n", 360, 0, None),
+                                          ("eh", 360, 1, COUPLING), ("th", 360, 10, COUPLING))}
             lines += ["", (f"Instructions per revolution (callgrind): default "
-                           f"{ir['d'] / 1e6:.1f} M ({a.comm} reads per revolution); 360 doSteps "
-                           f"read after each {ir['e'] / 1e6:.1f} M, after every tenth "
-                           f"{ir['t'] / 1e6:.1f} M (ratio {ir['e'] / ir['t']:.2f}), never "
-                           f"{ir['n'] / 1e6:.1f} M: the outputs cost "
-                           f"{(ir['e'] - ir['n']) / 360 / 1e3:.0f} k instructions per read, one "
-                           f"internal step {ir['n'] / 360 / 1e3:.0f} k.")]
+                           f"{ir['d'] / 1e6:.1f} M ({a.comm} reads of hub.force[3] per "
+                           f"revolution); 360 doSteps with hub.force[3] read after each "
+                           f"{ir['e'] / 1e6:.1f} M, after every tenth {ir['t'] / 1e6:.1f} M "
+                           f"(ratio {ir['e'] / ir['t']:.2f}), never {ir['n'] / 1e6:.1f} M: a "
+                           f"read of hub.force[3] costs {(ir['e'] - ir['n']) / 360 / 1e3:.0f} k "
+                           f"instructions, one internal step {ir['n'] / 360 / 1e3:.0f} k; with "
+                           f"the coupling outputs read {ir['eh'] / 1e6:.1f} M against "
+                           f"{ir['th'] / 1e6:.1f} M (ratio {ir['eh'] / ir['th']:.2f}; "
+                           f"{(ir['eh'] - ir['n']) / 360 / 1e3:.0f} k per read).")]
             out = tmp / "cg.out"
             run_c(exe, un, FLIGHT, 2, a.comm,
                   wrap=["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"])
