@@ -62,9 +62,9 @@ MUTATIONS = (
     Mutation(
         "hub-force-transform-swap", "fmu_src/rotorflap/rotor.c",
         "out->hubForce[0] += c * F[0] - sn * F[1];\n"
-        "        out->hubForce[1] += sn * F[0] + c * F[1];",
+        "                out->hubForce[1] += sn * F[0] + c * F[1];",
         "out->hubForce[0] += sn * F[0] - c * F[1];\n"
-        "        out->hubForce[1] += c * F[0] + sn * F[1];",
+        "                out->hubForce[1] += c * F[0] + sn * F[1];",
         (f"{LOADS_TESTS}::test_single_blade_centrifugal_pull_follows_azimuth",
          f"{LOADS_TESTS}::test_single_blade_lagging_hub_force_is_newton"),
         "cos and sin swapped in the hub-force transform only (moments untouched)",
@@ -72,9 +72,9 @@ MUTATIONS = (
     Mutation(
         "hub-moment-transform-swap", "fmu_src/rotorflap/rotor.c",
         "out->hubMoment[0] += c * Mo[0] - sn * Mo[1];\n"
-        "        out->hubMoment[1] += sn * Mo[0] + c * Mo[1];",
+        "                out->hubMoment[1] += sn * Mo[0] + c * Mo[1];",
         "out->hubMoment[0] += sn * Mo[0] - c * Mo[1];\n"
-        "        out->hubMoment[1] += c * Mo[0] + sn * Mo[1];",
+        "                out->hubMoment[1] += c * Mo[0] + sn * Mo[1];",
         (f"{LOADS_TESTS}::test_single_blade_centrifugal_pull_follows_azimuth",),
         "cos and sin swapped in the hub-moment transform only",
     ),
