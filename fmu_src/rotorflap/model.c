@@ -645,13 +645,9 @@ static unsigned output_group(const VarDesc *v, int i)
 #undef IN_FIELD
 }
 
-/* Outputs on demand (ModelInfo.updateOutputs).  Before a value of v is read: computes v's
- * group if a step left it pending (the force summation over the blades only when a hub load
- * is read, blade 1's gauges and stations only when one of those is, and so on), at the state
- * reached and with the inputs of that step.  Before an input is set (v == NULL): keeps those
- * inputs, so the pending groups need not be computed now.  Never publishes a non-finite
- * output: the state can overflow in the products of the loads while staying finite, and then
- * the outputs last computed stay and the read fails. */
+/* Computes the output groups g at the state reached, with the inputs of the step that reached
+ * it.  Never publishes a non-finite output: the state can overflow in the products of the
+ * loads while staying finite, and then the outputs last computed stay and the read fails. */
 static ModelStatus compute_groups(ModelInstance *inst, ModelData *d, unsigned g)
 {
     if (g & RO_HUB) g |= RO_HUB_VERTICAL & d->outputsPending; /* hub.force[3] is computed too */
@@ -686,6 +682,11 @@ static ModelStatus compute_groups(ModelInstance *inst, ModelData *d, unsigned g)
     return MS_OK;
 }
 
+/* Outputs on demand (ModelInfo.updateOutputs).  Before element `index` of `what` is read:
+ * computes its group if a step left it pending (the force summation over the blades only when
+ * a hub load is read, only its normal part for hub.force[3] alone, blade 1's gauges and
+ * stations only when one of those is read, and so on).  Before an input is set (what ==
+ * NULL): keeps the inputs of the step, so the pending groups need not be computed now. */
 static ModelStatus update_outputs(ModelInstance *inst, void *data, const VarDesc *what,
                                   int index, int *updated)
 {
