@@ -67,7 +67,7 @@ def build_driver(tmp: Path) -> Path:
     exe = tmp / "fmu_driver"
     inc = Path(fmpy.__file__).parent / "c-code"
     subprocess.run(["cc", "-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{inc}",
-                    str(HERE / "fmu_driver.c"), "-o", str(exe), "-ldl"], check=True)
+                    str(HERE / "fmu_driver.c"), "-o", str(exe), "-ldl", "-lm"], check=True)
     return exe
 
 

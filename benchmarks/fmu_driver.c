@@ -10,10 +10,12 @@
  * initialization mode;
  * read=N reads hub.force[3] after every N-th doStep only (default 1; 0: never), to time the
  * outputs on demand; reads=VR,VR,... reads those Real value references instead (one
- * fmi2GetReal call, at most 64).
+ * fmi2GetReal call, at most 64); sets=VR,VR,... sets those Real inputs after every doStep
+ * (before the read; 0.01 sin of the step count: a master that feeds a controller back).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <dlfcn.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -79,16 +81,21 @@ int main(int argc, char **argv)
     long readEvery = 1;
     fmi2ValueReference outs[64] = {303}; /* hub.force[3] */
     size_t nOut = 1;
+    fmi2ValueReference ins[64];
+    size_t nIn = 0;
     for (int i = 6; i < argc; i++) {
         /* vr=value (Real) or vr:i=value (Integer) or read=N or reads=VR,VR,... */
         unsigned vr;
         double v;
         int iv;
-        if (strncmp(argv[i], "reads=", 6) == 0) {
-            nOut = 0;
-            for (char *s = argv[i] + 6; *s && nOut < 64;) {
+        if (strncmp(argv[i], "reads=", 6) == 0 || strncmp(argv[i], "sets=", 5) == 0) {
+            const int isRead = argv[i][0] == 'r';
+            fmi2ValueReference *list = isRead ? outs : ins;
+            size_t *n = isRead ? &nOut : &nIn;
+            *n = 0;
+            for (char *s = strchr(argv[i], '=') + 1; *s && *n < 64;) {
                 char *end;
-                outs[nOut++] = (fmi2ValueReference)strtoul(s, &end, 10);
+                list[(*n)++] = (fmi2ValueReference)strtoul(s, &end, 10);
                 if (end == s) {
                     fprintf(stderr, "bad argument %s\n", argv[i]);
                     return 2;
@@ -119,6 +126,11 @@ int main(int argc, char **argv)
     for (long k = 0; k < (long)revs * spr; k++) {
         if (fmi2DoStep(c, t, h, fmi2True) > fmi2Warning) return 5;
         t += h;
+        if (nIn > 0) {
+            double u[64];
+            for (size_t j = 0; j < nIn; j++) u[j] = 0.01 * sin(0.1 * (double)k + (double)j);
+            if (fmi2SetReal(c, ins, nIn, u) > fmi2Warning) return 5;
+        }
         if (readEvery > 0 && (k + 1) % readEvery == 0) {
             double y[64];
             if (fmi2GetReal(c, outs, nOut, y) > fmi2Warning) return 5;

@@ -290,12 +290,17 @@ fmi2Status fmi2Reset(fmi2Component c)
 
 /* ---- variable access ------------------------------------------------- */
 
-static const VarDesc *lookup(const ModelInfo *mi, VarType t, fmi2ValueReference vr, int *idx)
+static const VarDesc *lookup(ModelInstance *inst, VarType t, fmi2ValueReference vr, int *idx)
 {
-    for (size_t k = 0; k < mi->nVariables; k++) {
+    const ModelInfo *mi = inst->info;
+    /* from the hint on, around (no two variables of a type share a value reference: gen_md
+     * refuses the table otherwise): the same variable, or the next, is the usual case */
+    size_t k = inst->lookupHint < mi->nVariables ? inst->lookupHint : 0;
+    for (size_t n = 0; n < mi->nVariables; n++, k = k + 1 < mi->nVariables ? k + 1 : 0) {
         const VarDesc *v = &mi->variables[k];
         if (v->type == t && vr >= v->vr && vr - v->vr < (unsigned)v->count) {
             *idx = (int)(vr - v->vr);
+            inst->lookupHint = k;
             return v;
         }
     }
@@ -327,7 +332,7 @@ static fmi2Status get_values(fmi2Component c, VarType t, const char *fname,
     if (!check_args(inst, fname, vr, nvr, values)) return fmi2Error;
     for (size_t j = 0; j < nvr; j++) {
         int i = 0;
-        const VarDesc *v = lookup(inst->info, t, vr[j], &i);
+        const VarDesc *v = lookup(inst, t, vr[j], &i);
         if (!v) {
             ERR(inst, "%s: no %s variable has value reference %u", fname, fmu_type_name(t),
                 (unsigned)vr[j]);
@@ -348,8 +353,8 @@ static fmi2Status get_values(fmi2Component c, VarType t, const char *fname,
     return fmi2OK;
 }
 
-/* Is v settable now?  Logs the reason when not. */
-static int settable(ModelInstance *inst, const char *fname, const VarDesc *v, const char *name)
+/* Is v settable now?  Logs the reason when not (naming element i). */
+static int settable(ModelInstance *inst, const char *fname, const VarDesc *v, int i)
 {
     const char *why = NULL;
     if (v->variability == VAR_CONSTANT) why = "it is a constant";
@@ -365,30 +370,37 @@ static int settable(ModelInstance *inst, const char *fname, const VarDesc *v, co
         case CAUS_INDEPENDENT: why = "it is the independent variable"; break;
         }
     if (!why) return 1;
-    ERR(inst, "%s: cannot set %s: %s", fname, name, why);
+    char name[300];
+    ERR(inst, "%s: cannot set %s: %s", fname, elem_name(v, i, name, sizeof name), why);
     return 0;
 }
 
+/* The names and the range are formatted only for a message: a master that sets its inputs
+ * at every step pays for the checks alone. */
 static int check_number(ModelInstance *inst, const char *fname, const VarDesc *v, int i,
-                        const char *name, double x)
+                        double x)
 {
-    char lo[32] = "-inf", hi[32] = "inf";
-    if (v->hasMin) snprintf(lo, sizeof lo, "%.17g", v->min);
-    if (v->hasMax) snprintf(hi, sizeof hi, "%.17g", v->max);
-    if (!isfinite(x)) {
+    const int finite = isfinite(x) != 0;
+    const int inRange = finite && !((v->hasMin && x < v->min) || (v->hasMax && x > v->max));
+    if (inRange && !(inst->info->checkValue && inst->info->checkValue(inst, v, i, x) != MS_OK))
+        return 1;
+    char name[300], lo[32] = "-inf", hi[32] = "inf";
+    elem_name(v, i, name, sizeof name);
+    if (!inRange) {
+        if (v->hasMin) snprintf(lo, sizeof lo, "%.17g", v->min);
+        if (v->hasMax) snprintf(hi, sizeof hi, "%.17g", v->max);
+    }
+    if (!finite) {
         ERR(inst, "%s: %s = %g is not a finite number (allowed range [%s, %s])", fname, name, x,
             lo, hi);
         return 0;
     }
-    if ((v->hasMin && x < v->min) || (v->hasMax && x > v->max)) {
+    if (!inRange) {
         ERR(inst, "%s: %s = %.17g is out of the allowed range [%s, %s]", fname, name, x, lo, hi);
         return 0;
     }
-    if (inst->info->checkValue && inst->info->checkValue(inst, v, i, x) != MS_OK) {
-        ERR(inst, "%s: the model rejected %s = %.17g", fname, name, x);
-        return 0;
-    }
-    return 1;
+    ERR(inst, "%s: the model rejected %s = %.17g", fname, name, x);
+    return 0;
 }
 
 static fmi2Status set_values(fmi2Component c, VarType t, const char *fname,
@@ -399,26 +411,26 @@ static fmi2Status set_values(fmi2Component c, VarType t, const char *fname,
     /* validate everything first: a rejected call changes nothing */
     for (size_t j = 0; j < nvr; j++) {
         int i = 0;
-        char name[300];
-        const VarDesc *v = lookup(inst->info, t, vr[j], &i);
+        const VarDesc *v = lookup(inst, t, vr[j], &i);
         if (!v) {
             ERR(inst, "%s: no %s variable has value reference %u", fname, fmu_type_name(t),
                 (unsigned)vr[j]);
             return fmi2Error;
         }
-        elem_name(v, i, name, sizeof name);
-        if (!settable(inst, fname, v, name)) return fmi2Error;
+        if (!settable(inst, fname, v, i)) return fmi2Error;
         int ok = 1;
         switch (t) {
-        case VT_REAL: ok = check_number(inst, fname, v, i, name, ((const fmi2Real *)values)[j]); break;
+        case VT_REAL: ok = check_number(inst, fname, v, i, ((const fmi2Real *)values)[j]); break;
         case VT_INTEGER:
-            ok = check_number(inst, fname, v, i, name, (double)((const fmi2Integer *)values)[j]);
+            ok = check_number(inst, fname, v, i, (double)((const fmi2Integer *)values)[j]);
             break;
         case VT_BOOLEAN:
-            ok = check_number(inst, fname, v, i, name, ((const fmi2Boolean *)values)[j] ? 1.0 : 0.0);
+            ok = check_number(inst, fname, v, i, ((const fmi2Boolean *)values)[j] ? 1.0 : 0.0);
             break;
         case VT_STRING: {
             const char *s = ((const fmi2String *)values)[j];
+            char name[300];
+            elem_name(v, i, name, sizeof name);
             if (!s) {
                 ERR(inst, "%s: %s: NULL string", fname, name);
                 ok = 0;
@@ -438,7 +450,7 @@ static fmi2Status set_values(fmi2Component c, VarType t, const char *fname,
     int refresh = 0;
     for (size_t j = 0; j < nvr; j++) {
         int i = 0;
-        const VarDesc *v = lookup(inst->info, t, vr[j], &i);
+        const VarDesc *v = lookup(inst, t, vr[j], &i);
         void *p = fmu_addr(inst->data, v, i);
         switch (t) {
         case VT_REAL: *(double *)p = ((const fmi2Real *)values)[j]; break;

@@ -43,6 +43,9 @@ struct ModelInstance {
      * a pointer from anywhere else is refused, and fmi2FreeInstance frees what is left */
     void **states;
     size_t nStates, capStates;
+    /* index in info->variables of the last variable a value reference was found in (the
+     * lookup tries it first: a master reads and sets the same variables at every step) */
+    size_t lookupHint;
 };
 
 /* Frees every FMU state still held by the instance (fmi2FreeInstance). */
