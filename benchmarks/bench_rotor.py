@@ -44,6 +44,8 @@ FLIGHT = {"control.collective": math.radians(14.0), "flight.advanceRatio": 0.3,
 # (harness/cosim.py): rotor.azimuth, hub.force[1..3], hub.moment[1..2]
 COUPLING = ("rotor.azimuth", "hub.force[1]", "hub.force[2]", "hub.force[3]", "hub.moment[1]",
             "hub.moment[2]")
+# and what it sets after every step (the controller's flap commands)
+COMMANDS = tuple(f"actuator.input[{i}]" for i in range(1, 6))
 
 
 def write_readme(tag: str, title: str, text: str) -> None:
@@ -93,26 +95,29 @@ class Unpacked:
         return out
 
 
-def reads_arg(un: Unpacked, names: tuple[str, ...] | None) -> list[str]:
-    """fmu_driver's reads=VR,... for these outputs (None: its default, hub.force[3])."""
-    if not names:
-        return []
-    return ["reads=" + ",".join(str(un.vars[n].valueReference) for n in names)]
+def reads_arg(un: Unpacked, names: tuple[str, ...] | None, sets: bool = False) -> list[str]:
+    """fmu_driver's reads=VR,... for these outputs (None: its default, hub.force[3]); with
+    sets, sets=VR,... for the COMMANDS after every step."""
+    out = ["sets=" + ",".join(str(un.vars[n].valueReference) for n in COMMANDS)] if sets else []
+    if names:
+        out.append("reads=" + ",".join(str(un.vars[n].valueReference) for n in names))
+    return out
 
 
 def run_c(exe: Path, un: Unpacked, params: dict, revs: int, comm: int,
           wrap: list[str] | None = None, read: int = 1,
-          names: tuple[str, ...] | None = None) -> float:
+          names: tuple[str, ...] | None = None, sets: bool = False) -> float:
     """Wall seconds per revolution; hub.force[3] (or `names`) read after every read-th
-    doStep."""
+    doStep (with sets: the COMMANDS set after every doStep)."""
     cmd = [*(wrap or []), str(exe), str(un.binary), str(un.dir), un.md.guid, str(revs),
-           str(comm), *un.args(params), f"read={read}", *reads_arg(un, names)]
+           str(comm), *un.args(params), f"read={read}", *reads_arg(un, names, sets)]
     res = subprocess.run(cmd, check=True, capture_output=True, text=True)
     return float(res.stdout.split()[0])
 
 
 def instructions_per_rev(exe: Path, un: Unpacked, params: dict, comm: int, read: int,
-                         tmp: Path, names: tuple[str, ...] | None = None) -> float:
+                         tmp: Path, names: tuple[str, ...] | None = None,
+                         sets: bool = False) -> float:
     """Instructions per revolution under callgrind: (3 revolutions - 1) / 2, so the
     initialization drops out (deterministic, whatever else the machine does)."""
     counts = []
@@ -120,7 +125,7 @@ def instructions_per_rev(exe: Path, un: Unpacked, params: dict, comm: int, read:
         out = tmp / f"ir{revs}.out"
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe),
                str(un.binary), str(un.dir), un.md.guid, str(revs), str(comm),
-               *un.args(params), f"read={read}", *reads_arg(un, names)]
+               *un.args(params), f"read={read}", *reads_arg(un, names, sets)]
         res = subprocess.run(cmd, check=True, capture_output=True, text=True)
         counts.append(int(re.search(r"Collected : (\d+)", res.stderr).group(1)))
     return (counts[0] - counts[1]) / 2.0
@@ -223,6 +228,11 @@ def main(argv: list[str] | None = None) -> int:
              "3 hub forces, 2 moments) read after each"), "c360r1h", FLIGHT, "everyh"),
             (("communication at every internal step, the coupling outputs read after every "
              "tenth"), "c360r10h", FLIGHT, "tenthh"),
+            (("communication at every internal step, the 5 actuator inputs set after each, the "
+             "coupling outputs read after each (the closed loop)"), "c360r1hs", FLIGHT,
+             "everyhs"),
+            (("communication at every internal step, the actuator inputs set after each, the "
+             "coupling outputs read after every tenth"), "c360r10hs", FLIGHT, "tenthhs"),
         ]
         for m in (2, 4, 12, 16):
             cases.append((f"{m} modes", "c", {**FLIGHT, "blade.nModes": m}, f"m{m}"))
@@ -240,9 +250,11 @@ def main(argv: list[str] | None = None) -> int:
                 if how == "fmpy":
                     times[key].append(run_fmpy(un, params, a.revs, a.comm))
                 elif how.startswith("c360r"):
+                    mode = how[5:].lstrip("0123456789")
                     times[key].append(run_c(exe, un, params, a.revs, 360,
-                                            read=int(how[5:].rstrip("h")),
-                                            names=COUPLING if how.endswith("h") else None))
+                                            read=int(how[5:len(how) - len(mode)]),
+                                            names=COUPLING if "h" in mode else None,
+                                            sets="s" in mode))
                 elif how.startswith("nb"):
                     times[key].append(run_c(exe, nb_fmus[int(how[2:])], params, a.revs, a.comm))
                 else:
@@ -273,14 +285,18 @@ def main(argv: list[str] | None = None) -> int:
             (f"Communicating every internal step (360 doSteps per revolution) costs "
              f"{med['every'] / med['tenth']:.2f}x communicating every tenth when hub.force[3] "
              f"is read after each, {med['everyh'] / med['tenthh']:.2f}x when the harness's "
-             "coupling outputs are (outputs on demand: a read computes only its output's "
-             "group, at the state reached, with the step's air loads)."),
+             f"coupling outputs are, {med['everyhs'] / med['tenthhs']:.2f}x with the actuator "
+             "inputs set after every step (outputs on demand: a read computes only its "
+             "output's group, at the state reached, with the step's air loads; a set keeps "
+             "the step's inputs)."),
         ]
         if a.callgrind and shutil.which("valgrind"):
             ir = {k: instructions_per_rev(exe, un, FLIGHT, c, rd, tmp, names)
                   for k, c, rd, names in (("d", a.comm, 1, None), ("e", 360, 1, None),
                                           ("t", 360, 10, None), ("n", 360, 0, None),
                                           ("eh", 360, 1, COUPLING), ("th", 360, 10, COUPLING))}
+            ir["ehs"] = instructions_per_rev(exe, un, FLIGHT, 360, 1, tmp, COUPLING, sets=True)
+            ir["ths"] = instructions_per_rev(exe, un, FLIGHT, 360, 10, tmp, COUPLING, sets=True)
             lines += ["", (f"Instructions per revolution (callgrind): default "
                            f"{ir['d'] / 1e6:.1f} M ({a.comm} reads of hub.force[3] per "
                            f"revolution); 360 doSteps with hub.force[3] read after each "
@@ -290,7 +306,10 @@ def main(argv: list[str] | None = None) -> int:
                            f"instructions, one internal step {ir['n'] / 360 / 1e3:.0f} k; with "
                            f"the coupling outputs read {ir['eh'] / 1e6:.1f} M against "
                            f"{ir['th'] / 1e6:.1f} M (ratio {ir['eh'] / ir['th']:.2f}; "
-                           f"{(ir['eh'] - ir['n']) / 360 / 1e3:.0f} k per read).")]
+                           f"{(ir['eh'] - ir['n']) / 360 / 1e3:.0f} k per read); the closed "
+                           f"loop (the 5 actuator inputs set after every step) {ir['ehs'] / 1e6:.1f}"
+                           f" M against {ir['ths'] / 1e6:.1f} M (ratio "
+                           f"{ir['ehs'] / ir['ths']:.2f}).")]
             out = tmp / "cg.out"
             run_c(exe, un, FLIGHT, 2, a.comm,
                   wrap=["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"])
