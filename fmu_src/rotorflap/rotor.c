@@ -210,6 +210,11 @@ static inline void control_pitch_sc(const Rotor *r, double omega, double s, doub
     *thdd = -omega * omega * (r->theta1c * c + r->theta1s * s);
 }
 
+static inline void control_pitch(const Rotor *r, double omega, double psi, double *th,
+                                 double *thd, double *thdd)
+{
+    control_pitch_sc(r, omega, sin(psi), cos(psi), th, thd, thdd);
+}
 
 
 static const int FQ_TO_SH[6] = {SH_U, SH_V, SH_W, SH_V1, SH_W1, SH_PHI};
