@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "wake.h"
+#include "wake_rig.h"
 
 static WakeConfig c;
 static WakeState ws;
@@ -44,22 +45,7 @@ int main(int argc, char **argv)
     clock_t t0 = 0;
     for (int n = 0; n <= steps; n++) {
         const double t = n * 2 * PI / 360 / Om;
-        for (int b = 0; b < c.nb; b++) {
-            const double psi = Om * t + 2 * PI * b / c.nb;
-            for (int s = 0; s <= np; s++) {
-                const double x = e + (R - e) * s / np;
-                in.ex[b][s] = x * cos(psi);
-                in.ey[b][s] = x * sin(psi);
-                in.ez[b][s] = 0;
-            }
-            for (int s = 0; s < np; s++) {
-                const double x = e + (R - e) * (s + 0.5) / np;
-                in.px[b][s] = x * cos(psi);
-                in.py[b][s] = x * sin(psi);
-                in.pz[b][s] = 0;
-                in.gamma[b][s] = G;
-            }
-        }
+        wake_rig_blades(&in, c.nb, np, R, e, Om * t, G, 0);
         if (n == 0) {
             wake_init(&ws, &c, &in, vi, G, 0);
             t0 = clock();

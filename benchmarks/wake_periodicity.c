@@ -6,13 +6,14 @@
  * and the mean and 5/rev amplitude of the r-weighted induced velocity at the blades.
  * docs/WAKE.md, "Low-speed wake".  Build and run (rf_config.h from a CMake build):
  *   gcc -O2 -fno-math-errno -std=c11 -Ifmu_src/rotorflap -Ibuild/generated \
- *       tools/wake_periodicity.c fmu_src/rotorflap/wake.c -lm -o /tmp/wake_periodicity
+ *       benchmarks/wake_periodicity.c fmu_src/rotorflap/wake.c -lm -o /tmp/wake_periodicity
  *   /tmp/wake_periodicity MU ALPHA_DEG STEP_DEG TURNS FAR_TURNS REVS VISCOSITY */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "wake.h"
+#include "wake_rig.h"
 
 static WakeConfig c;
 static WakeState ws;
@@ -55,22 +56,7 @@ int main(int argc, char **argv)
     double a5c = 0, a5s = 0, am = 0;
     for (int n = 0; n <= spr * revs; n++) {
         const double t = n * 2 * PI / spr / Om;
-        for (int b = 0; b < c.nb; b++) {
-            const double psi = Om * t + 2 * PI * b / c.nb;
-            for (int s = 0; s <= np; s++) {
-                const double x = e + (R - e) * s / np;
-                in.ex[b][s] = x * cos(psi);
-                in.ey[b][s] = x * sin(psi);
-                in.ez[b][s] = 0;
-            }
-            for (int s = 0; s < np; s++) {
-                const double x = e + (R - e) * (s + 0.5) / np;
-                in.px[b][s] = x * cos(psi);
-                in.py[b][s] = x * sin(psi);
-                in.pz[b][s] = 0;
-                in.gamma[b][s] = G0 * 1.5 * x / R;
-            }
-        }
+        wake_rig_blades(&in, c.nb, np, R, e, Om * t, G0, 1);
         if (n == 0) {
             wake_init(&ws, &c, &in, vi, G0, 0);
             continue;
