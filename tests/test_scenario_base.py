@@ -29,6 +29,11 @@ def test_fig7_free_wake_is_fig7_with_the_free_wake() -> None:
     assert b["rotor"] == {**a["rotor"], "aero.tipLoss": 1.0, "aero.stations": 24}
     a.pop("rotor")
     b.pop("rotor")
+    # T identified with 2 deg steps: the low-speed wake's revolution-to-revolution scatter
+    # (docs/CONTROLLER.md); the rest of [controller] is the base's
+    assert b["controller"] == {**a["controller"], "perturbation_deg": 2.0}
+    a.pop("controller")
+    b.pop("controller")
     assert a == b  # everything else is the base's
 
 
