@@ -462,12 +462,14 @@ def test_fz5_at_mu_03_converges_with_station_count() -> None:
     assert f[1] == pytest.approx(f[2], rel=0.05), f
 
 
-def high_pass_peaks_by_sector(mu: float, model: int) -> dict[str, float]:
-    """Trimmed (7 revolutions), then one revolution at every rotor step of blade 1's sectional
-    normal force (aero.normalForce) at the stations between 0.75 R and 0.97 R, high-pass
-    filtered (harmonics >= 3/rev kept, FFT over the revolution); returns, per sector, the mean
-    over those stations of the largest |filtered force| (N/m): advancing (30-150 deg),
-    retreating (210-330), aft (330-30), front (150-210)."""
+def high_pass_peaks_by_sector(mu: float, model: int, revs: int = 4) -> dict[str, float]:
+    """Trimmed (7 revolutions), then `revs` revolutions at every rotor step of blade 1's
+    sectional normal force (aero.normalForce) at the stations between 0.75 R and 0.97 R, each
+    revolution high-pass filtered (harmonics >= 3/rev kept, FFT over the revolution); returns,
+    per sector, the mean over those stations and revolutions of the largest |filtered force|
+    (N/m): advancing (30-150 deg), retreating (210-330), aft (330-30), front (150-210).  Several
+    revolutions because below mu = 0.2 the wake is not periodic (docs/WAKE.md): one revolution's
+    sector ratios moved by 20-30 % with any change of the code."""
     with RotorSim({"inflow.model": model, "trim.mode": 1}) as s:
         s.set("flight.advanceRatio", mu)
         s.set("flight.shaftAngle", math.radians(TABLE4[mu]))
@@ -475,17 +477,18 @@ def high_pass_peaks_by_sector(mu: float, model: int) -> dict[str, float]:
         s.step(7 * REV)
         r = s.get_array("aero.stationRadius", 20) / s.get("rotor.radius")
         names = [f"aero.normalForce[{j + 1}]" for j in range(20) if 0.75 <= r[j] <= 0.97]
-        rec = s.run(s.time + REV, REV / 360, [*names, "rotor.azimuth"])
-    deg = np.degrees(rec["rotor.azimuth"]) % 360
+        recs = [s.run(s.time + REV, REV / 360, [*names, "rotor.azimuth"]) for _ in range(revs)]
     sectors = {"adv": (30, 150), "ret": (210, 330), "aft": (330, 30), "front": (150, 210)}
     out = {k: 0.0 for k in sectors}
-    for nm in names:
-        spec = np.fft.rfft(rec[nm])
-        spec[:3] = 0.0
-        hp = np.abs(np.fft.irfft(spec, n=len(rec[nm])))
-        for k, (a, b) in sectors.items():
-            m = (deg >= a) & (deg < b) if a < b else (deg >= a) | (deg < b)
-            out[k] += float(hp[m].max()) / len(names)
+    for rec in recs:
+        deg = np.degrees(rec["rotor.azimuth"]) % 360
+        for nm in names:
+            spec = np.fft.rfft(rec[nm])
+            spec[:3] = 0.0
+            hp = np.abs(np.fft.irfft(spec, n=len(rec[nm])))
+            for k, (a, b) in sectors.items():
+                m = (deg >= a) & (deg < b) if a < b else (deg >= a) | (deg < b)
+                out[k] += float(hp[m].max()) / (len(names) * len(recs))
     return out
 
 
@@ -494,15 +497,19 @@ def test_blade_vortex_interaction_loading(mu: float) -> None:
     """Blade-vortex interaction: at mu = 0.1-0.15 the high-pass (>= 3/rev) normal force over
     the outer blade is largest on the advancing and retreating sides, where measured BVI
     airloads are (e.g. the HART tests; Leishman, Principles of Helicopter Aerodynamics, ch. 10):
-    per sector peaks (mean over 0.75-0.97 R) at least 1.5 times the aft sector's and not below
-    the front's (the front of the disk has its own, parallel interactions), and 20 times
-    Pitt-Peters' (linear inflow: no impulses).  Measured (wake3) at mu = 0.1: advancing 1598,
-    retreating 2398, front 1163, aft 985 N/m; at 0.15: 1951, 1571, 835, 733 N/m (wake2: 1590,
-    2316, 1150, 851; 1890, 1673, 854, 634)."""
+    per sector peaks (mean over 0.75-0.97 R and 4 revolutions) at least 1.3 times the aft
+    sector's and not below the front's (the front of the disk has its own, parallel
+    interactions), and 20 times Pitt-Peters' (linear inflow: no impulses).  Measured
+    (2026-12-15, 4 revolutions, flap circulation spread over the stations by overlap) at
+    mu = 0.1: advancing 1308, retreating 2513, front 1023, aft 956 N/m (1.37 / 2.63 x aft); at
+    0.15: 1904, 1529, 865, 782 N/m (2.43 / 1.96 x).  The earlier bound of 1.5 x aft was set on a
+    single revolution, whose ratios move by 20-30 % with any change of the code below mu = 0.2
+    (aperiodic wake, docs/WAKE.md): the code before the overlap gave 1.62 in one revolution and
+    1.40 over four."""
     fw = high_pass_peaks_by_sector(mu, 5)
-    pp = high_pass_peaks_by_sector(mu, 3)
+    pp = high_pass_peaks_by_sector(mu, 3, revs=1)
     for side in ("adv", "ret"):
-        assert fw[side] >= 1.5 * fw["aft"], fw
+        assert fw[side] >= 1.3 * fw["aft"], fw
         assert fw[side] >= fw["front"], fw
         assert fw[side] >= 20.0 * pp[side], (fw, pp)
 
@@ -526,3 +533,34 @@ def test_trim_converges_with_free_wake(mu: float) -> None:
             if converged_at is None and s.get("trim.converged"):
                 converged_at = rev
         assert converged_at is not None, s.get("trim.residual")
+
+
+def _inflow_after(midspan: float) -> np.ndarray:
+    """aero.inflow at the 20 stations after 30 rotor steps (1/12 revolution) of a mu = 0.15
+    rotor with the free wake and the flap at `midspan` (r/R); rigid trim-free start."""
+    with RotorSim({"inflow.model": 5, "aero.tipLoss": 1.0, "flap.midspan": midspan}) as s:
+        s.set("flight.advanceRatio", 0.15)
+        s.set("flight.shaftAngle", math.radians(TABLE4[0.15]))
+        s.initialize()
+        s.step(REV / 12)
+        return s.get_array("aero.inflow", 20)
+
+
+def test_flap_circulation_moves_continuously_with_the_flap() -> None:
+    """The flap's Gauss points' circulation increments reach the wake spread over the stations
+    by overlap (docs/WAKE.md, lifting line).  Limit case: as the flap slides outboard by d, the
+    inflow the wake returns changes continuously, O(d), also where a Gauss point crosses a
+    station boundary; lumped onto the station that held each point (the former mapping), it
+    jumped there by a whole increment whatever d.  Check: at the midspan that puts the outer
+    Gauss point (Gauss-Legendre node 0.861136 of the half span) on a station boundary, the
+    change for 2 d is twice the change for d (a jump would give a ratio near 1)."""
+    R, e, span, n = 5.1816, 0.25908, 0.9144, 20
+    edges = e + (R - e) * np.arange(n + 1) / n
+    xb = edges[17]  # 0.86 R: a station boundary near the default flap
+    x0 = (xb - 0.5 * span * 0.8611363115940526) / R
+    d = 2e-4
+    base = _inflow_after(x0 - d)
+    d1 = np.abs(_inflow_after(x0 + d) - base).max()
+    d2 = np.abs(_inflow_after(x0 + 3 * d) - base).max()
+    assert d1 > 0.0
+    assert 1.6 < d2 / d1 < 2.4, (d1, d2)

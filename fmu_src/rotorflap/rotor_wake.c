@@ -132,13 +132,22 @@ static void wake_inputs(const Rotor *r, const RotorParams *p, const RotorInputs 
             wi->pz[b][j] = x * sb + w[j];
             wi->gamma[b][j] = sums ? sums[b].gamma[j] : (r->stX[j] <= p->tipLoss * R ? gamma0 : 0.0);
         }
-        if (sums && p->flapEnabled)
-            for (int g = 0; g < RF_FLAP_POINTS; g++)
-                for (int j = 0; j < ns; j++)
-                    if (fabs(r->fpX[g] - r->stX[j]) <= 0.5 * r->stW[j]) {
-                        wi->gamma[b][j] += sums[b].gamma[RF_MAX_STATIONS + g] * r->fpW[g] / r->stW[j];
-                        break;
-                    }
+        if (sums && p->flapEnabled) {
+            /* the flap points' circulation increments onto the stations by overlap: Gauss point
+             * g stands for the g-th piece [a, a + w_g) of the flap span (the weights partition
+             * it); station j gets increment x overlap / its width, which keeps the integral of
+             * Gamma dr and does not jump when a station boundary crosses a Gauss point */
+            double a = p->flapMidspan * R - 0.5 * p->flapSpan;
+            for (int g = 0; g < RF_FLAP_POINTS; g++) {
+                const double lo = a, hi = a + r->fpW[g], dg = sums[b].gamma[RF_MAX_STATIONS + g];
+                a = hi;
+                for (int j = 0; j < ns; j++) {
+                    const double ov = fmin(hi, r->stX[j] + 0.5 * r->stW[j]) -
+                                      fmax(lo, r->stX[j] - 0.5 * r->stW[j]);
+                    if (ov > 0.0) wi->gamma[b][j] += dg * ov / r->stW[j];
+                }
+            }
+        }
         for (int e = 0; e <= ns; e++) {
             double x, we;
             if (e == ns) {
