@@ -450,11 +450,14 @@ def test_fz5_at_mu_03_converges_with_station_count() -> None:
     the trimmed uncontrolled 5/rev vertical hub force with the free wake and no tip-loss cut
     (aero.tipLoss 1: the near wake and the tip vortex give the tip relief, docs/WAKE.md) at the
     free-wake scenarios' 24 stations within 5 % of that with 40, and 30 stations between.
-    Measured (20 trim revolutions, coherent over 3) with the segment-averaged station inertia:
-    20 / 24 / 40 stations 254.1 / 277.5 / 273.5 N (24 vs 40: +1.5 %; 20 vs 40: -7.1 %: the
-    lifting line is under-resolved at 20 with the wake, which is why the free-wake scenarios and
-    tools/hub_loads.py use 24; before the station-inertia fix 20 passed, +1.5 %, because the
-    midpoint-sampled inertia offset the lifting line's error).  Pitt-Peters meets the 20-vs-40
+    Measured (`tools/hub_loads.py --inflow 5 --mu 0.3 --set simulation.record_revs=10 --set
+    aero.stations=N`, 20 trim revolutions, coherent over 10; 2026-12-15 with the flap
+    circulation spread by overlap): 20 / 24 / 30 / 40 stations 276.6 / 309.9 / 299.0 / 297.5 N
+    (24 vs 40: +4.2 %, 30: +0.5 %; 20 vs 40: -7.0 %: the lifting line is under-resolved at 20
+    with the wake, which is why the free-wake scenarios and tools/hub_loads.py use 24; before
+    the station-inertia fix 20 passed, +1.5 %, because the midpoint-sampled inertia offset the
+    lifting line's error; a lighter spanwise smoothing of the wake's circulation, 0.5 of the
+    1-2-1 filter, gives 20 vs 40 -2.4 % but loses the advancing-side BVI, test below).  Pitt-Peters meets the 20-vs-40
     criterion itself (1.6 %, tests/test_stations.py)."""
     f = [trimmed_rev(0.3, 5, 21, record=3, extra={"aero.stations": n, "aero.tipLoss": 1.0})["Fz5"]
          for n in (24, 30, 40)]
