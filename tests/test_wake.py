@@ -19,6 +19,7 @@ from rotorflap_fmu import fmu_path
 from rotorflap_fmu.paths import lib_path
 
 _D = ctypes.POINTER(ctypes.c_double)
+_F = ctypes.POINTER(ctypes.c_float)
 
 
 def _lib() -> ctypes.CDLL:
@@ -26,6 +27,9 @@ def _lib() -> ctypes.CDLL:
     lib.wake_segments_velocity.argtypes = [ctypes.c_int, _D, _D, _D, ctypes.c_int,
                                            _D, _D, _D, _D, _D, _D, _D, _D, _D, _D, _D]
     lib.wake_segments_velocity.restype = None
+    lib.wake_segments_velocity_f.argtypes = [ctypes.c_int, _F, _F, _F, ctypes.c_int,
+                                             _F, _F, _F, _F, _F, _F, _F, _F, _F, _F, _F]
+    lib.wake_segments_velocity_f.restype = None
     return lib
 
 
@@ -46,6 +50,24 @@ def induced(targets: np.ndarray, a: np.ndarray, b: np.ndarray, g: np.ndarray,
     lib.wake_segments_velocity(len(targets), *map(_ptr, t), len(a), *map(_ptr, sa),
                                *map(_ptr, sb), _ptr(g), _ptr(rc2), *map(_ptr, out))
     return np.column_stack(out)
+
+
+def induced_f(targets: np.ndarray, a: np.ndarray, b: np.ndarray, g: np.ndarray,
+              rc2: np.ndarray) -> np.ndarray:
+    """The same through the single-precision kernel (the node marching's)."""
+    lib = _lib()
+
+    def col(x: np.ndarray, i: int | None = None) -> np.ndarray:
+        return np.ascontiguousarray(x if i is None else x[:, i], dtype=np.float32)
+
+    t = [col(targets, i) for i in range(3)]
+    sa = [col(a, i) for i in range(3)]
+    sb = [col(b, i) for i in range(3)]
+    gg, rr = col(g), col(rc2)
+    out = [np.zeros(len(targets), dtype=np.float32) for _ in range(3)]
+    fp = [x.ctypes.data_as(_F) for x in (*t, *sa, *sb, gg, rr, *out)]
+    lib.wake_segments_velocity_f(len(targets), *fp[:3], len(a), *fp[3:])
+    return np.column_stack(out).astype(float)
 
 
 def closed_form_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray, gamma: float) -> np.ndarray:
@@ -72,6 +94,36 @@ def test_straight_segment_matches_closed_form() -> None:
         got = induced(p[None, :], a[None, :], b[None, :], np.array([gamma]), np.zeros(1))[0]
         ref = closed_form_segment(p, a, b, gamma)
         assert np.linalg.norm(got - ref) <= 1e-10 * np.linalg.norm(ref), (got, ref)
+
+
+def test_single_precision_kernel_matches_the_closed_form() -> None:
+    """The node marching's single-precision kernel against the closed form (Katz & Plotkin)
+    at the wake's scales (segments 0.1-2 m, targets up to 20 m away, coordinates up to 20 m from
+    the hub, cores 0-0.05 m; the double kernel's result where a core is set): error below
+    1e-4 of the velocity or 1e-5 of Gamma / (4 pi d), d the distance to the segment's middle
+    (float rounding: coordinates of 15 m carry 1e-6 m, 1e-5 of a 0.1 m segment; far targets
+    lose digits in the difference of the two end terms, 1e-9 to 1e-8 m/s), and for a whole
+    wake-like sum of 400 segments below 1e-5 of its largest value.  A position noise of 1e-6 m
+    is far below the marching's own error (docs/WAKE.md, scheme)."""
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        c = rng.uniform(-15, 15, size=3)
+        a = c + rng.normal(size=3) * 0.5
+        b = a + rng.normal(size=3) * rng.uniform(0.1, 2.0) / math.sqrt(3)
+        p = c + rng.normal(size=3) * rng.uniform(0.3, 12.0)
+        gamma = rng.uniform(-10, 10)
+        got = induced_f(p[None, :], a[None, :], b[None, :], np.array([gamma]), np.zeros(1))[0]
+        ref = closed_form_segment(p, a, b, gamma)
+        d = np.linalg.norm(p - 0.5 * (a + b))
+        tol = max(1e-4 * np.linalg.norm(ref), 1e-5 * abs(gamma) / (4 * math.pi * d))
+        assert np.linalg.norm(got - ref) <= tol, (got, ref)
+    ang = np.linspace(0, 6 * math.pi, 401)
+    pts = np.column_stack([5 * np.cos(ang) + 0.5 * ang, 5 * np.sin(ang), -0.3 * ang])
+    tg = rng.uniform(-15, 15, size=(50, 3))
+    g, rc2 = np.full(400, 8.0), np.full(400, 0.03 ** 2)
+    vd = induced(tg, pts[:-1], pts[1:], g, rc2)
+    vf = induced_f(tg, pts[:-1], pts[1:], g, rc2)
+    assert np.abs(vf - vd).max() <= 1e-5 * np.abs(vd).max()
 
 
 def ring_centre_velocity(n: int, radius: float, gamma: float) -> float:

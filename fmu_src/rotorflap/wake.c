@@ -20,6 +20,7 @@
 #define WK_FAR_FINE_TURNS 0.5 /* far inboard sheet: turns at the wake step, then ~45 deg */
 #endif
 #define WK_TINY 1e-300 /* keeps 0/0 (a target on a segment end, a zero-length segment) at 0 */
+#define WK_TINY_F 1e-30f /* the same in single precision */
 
 /* ------------------------------------------------------------------ */
 /* Biot-Savart kernel                                                 */
@@ -30,41 +31,51 @@
  * which is the classical segment (rc = 0) times the Vatistas n = 2 factor
  * h^2 / sqrt(h^4 + rc^4), h = |r1 x r2| / |r0| the distance from the segment's line.
  * Loop over segments outside, targets inside: no reduction, no branch (vectorizes).
+ *
+ * One body, two precisions: wake_segments_velocity (double: the blades' own near field, the
+ * disk probe, the tests against the closed forms) and wake_segments_velocity_f (single: the
+ * marching of the tip-vortex nodes, every node against every segment twice per wake step,
+ * about 80 % of the wake's cost, and the slow part at the blades), where SSE2 runs four floats
+ * per instruction instead of two doubles.  Single precision carries about 1e-6 m in the
+ * coordinates of a wake tens of metres long and 1e-4 of a segment's velocity (test against the
+ * closed form), far below the marching's own time-discretization error.
  */
-void wake_segments_velocity(int nt, const double *restrict x, const double *restrict y,
-                            const double *restrict z, int ns, const double *restrict ax,
-                            const double *restrict ay, const double *restrict az,
-                            const double *restrict bx, const double *restrict by,
-                            const double *restrict bz, const double *restrict g,
-                            const double *restrict rc2, double *restrict u, double *restrict v,
-                            double *restrict w)
-{
-    const double k4 = 1.0 / (4.0 * WK_PI);
-    for (int j = 0; j < ns; j++) {
-        const double Ax = ax[j], Ay = ay[j], Az = az[j], Bx = bx[j], By = by[j], Bz = bz[j];
-        const double r0x = Bx - Ax, r0y = By - Ay, r0z = Bz - Az;
-        const double L2 = r0x * r0x + r0y * r0y + r0z * r0z;
-        const double e2 = rc2[j] * L2, e4 = e2 * e2;
-        const double gk = g[j] * k4;
-        for (int i = 0; i < nt; i++) {
-            const double r1x = x[i] - Ax, r1y = y[i] - Ay, r1z = z[i] - Az;
-            const double r2x = x[i] - Bx, r2y = y[i] - By, r2z = z[i] - Bz;
-            const double cx = r1y * r2z - r1z * r2y;
-            const double cy = r1z * r2x - r1x * r2z;
-            const double cz = r1x * r2y - r1y * r2x;
-            const double c2 = cx * cx + cy * cy + cz * cz;
-            const double n1 = sqrt(r1x * r1x + r1y * r1y + r1z * r1z);
-            const double n2 = sqrt(r2x * r2x + r2y * r2y + r2z * r2z);
-            /* r0.(r1/n1 - r2/n2) / sqrt(..) with one division */
-            const double d = (r0x * r1x + r0y * r1y + r0z * r1z) * n2 -
-                             (r0x * r2x + r0y * r2y + r0z * r2z) * n1;
-            const double k = gk * d / (n1 * n2 * sqrt(c2 * c2 + e4) + WK_TINY);
-            u[i] += k * cx;
-            v[i] += k * cy;
-            w[i] += k * cz;
-        }
+#define WK_SEGMENT_KERNEL(NAME, T, SQRT, TINY)                                                  \
+    void NAME(int nt, const T *restrict x, const T *restrict y, const T *restrict z, int ns,    \
+              const T *restrict ax, const T *restrict ay, const T *restrict az,                 \
+              const T *restrict bx, const T *restrict by, const T *restrict bz,                 \
+              const T *restrict g, const T *restrict rc2, T *restrict u, T *restrict v,         \
+              T *restrict w)                                                                    \
+    {                                                                                           \
+        const T k4 = (T)(1.0 / (4.0 * WK_PI));                                                  \
+        for (int j = 0; j < ns; j++) {                                                          \
+            const T Ax = ax[j], Ay = ay[j], Az = az[j], Bx = bx[j], By = by[j], Bz = bz[j];     \
+            const T r0x = Bx - Ax, r0y = By - Ay, r0z = Bz - Az;                                \
+            const T L2 = r0x * r0x + r0y * r0y + r0z * r0z;                                     \
+            const T e2 = rc2[j] * L2, e4 = e2 * e2;                                             \
+            const T gk = g[j] * k4;                                                             \
+            for (int i = 0; i < nt; i++) {                                                      \
+                const T r1x = x[i] - Ax, r1y = y[i] - Ay, r1z = z[i] - Az;                      \
+                const T r2x = x[i] - Bx, r2y = y[i] - By, r2z = z[i] - Bz;                      \
+                const T cx = r1y * r2z - r1z * r2y;                                             \
+                const T cy = r1z * r2x - r1x * r2z;                                             \
+                const T cz = r1x * r2y - r1y * r2x;                                             \
+                const T c2 = cx * cx + cy * cy + cz * cz;                                       \
+                const T n1 = SQRT(r1x * r1x + r1y * r1y + r1z * r1z);                           \
+                const T n2 = SQRT(r2x * r2x + r2y * r2y + r2z * r2z);                           \
+                /* r0.(r1/n1 - r2/n2) / sqrt(..) with one division */                           \
+                const T d = (r0x * r1x + r0y * r1y + r0z * r1z) * n2 -                          \
+                            (r0x * r2x + r0y * r2y + r0z * r2z) * n1;                           \
+                const T k = gk * d / (n1 * n2 * SQRT(c2 * c2 + e4) + TINY);                     \
+                u[i] += k * cx;                                                                 \
+                v[i] += k * cy;                                                                 \
+                w[i] += k * cz;                                                                 \
+            }                                                                                   \
+        }                                                                                       \
     }
-}
+
+WK_SEGMENT_KERNEL(wake_segments_velocity, double, sqrt, WK_TINY)
+WK_SEGMENT_KERNEL(wake_segments_velocity_f, float, sqrtf, WK_TINY_F)
 
 double wake_core_radius_sq(const WakeConfig *c, double zeta)
 {
@@ -188,7 +199,7 @@ static void build_sources(const WakeConfig *c, const WakeInputs *in,
                           const double (*nx)[WK_MAX_NODES], const double (*ny)[WK_MAX_NODES],
                           const double (*nz)[WK_MAX_NODES], const double (*tg)[WK_MAX_NODES],
                           const double (*w)[WK_MAX_PTS][3], double phase, const double *gLive,
-                          Poly *polys, Segs *S)
+                          int blocksOnly, Poly *polys, Segs *S)
 {
     const int np = c->nPts, nn = c->nNear, N = c->nNodes;
     const int nTip = N + (c->nFar > 0 ? c->nFar : 0); /* segments of a polyline */
@@ -253,6 +264,7 @@ static void build_sources(const WakeConfig *c, const WakeInputs *in,
                     in->ey[b][s + 1], in->ez[b][s + 1], in->gamma[b][s], c->rcBoundSq);
         S->blockEnd[b] = S->n;
     }
+    if (blocksOnly) return; /* the blades' own near fields only (total_induced) */
     for (int b = 0; b < c->nb; b++) {
         const Poly *P = &polys[b];
         for (int k = nFast; k < nTip; k++) {
@@ -352,21 +364,53 @@ static void eval_range(const Segs *S, int j0, int j1, int nt, const double *x, c
                            S->by + j0, S->bz + j0, S->g + j0, S->rc2 + j0, u, v, w);
 }
 
-/* the slow part at the points of every blade: everything but the blade's own block */
-static void eval_slow(const WakeConfig *c, const WakeInputs *in, const Segs *S,
+/* single-precision copy of the segments (8 arrays of S->cap) into fa */
+static void segs_to_float(const Segs *S, float *fa)
+{
+    const int cap = S->cap;
+    for (int j = 0; j < S->n; j++) {
+        fa[j] = (float)S->ax[j];
+        fa[cap + j] = (float)S->ay[j];
+        fa[2 * cap + j] = (float)S->az[j];
+        fa[3 * cap + j] = (float)S->bx[j];
+        fa[4 * cap + j] = (float)S->by[j];
+        fa[5 * cap + j] = (float)S->bz[j];
+        fa[6 * cap + j] = (float)S->g[j];
+        fa[7 * cap + j] = (float)S->rc2[j];
+    }
+}
+
+/* velocity (single precision, accumulated) at nt targets from the segments [j0, j1) of the
+ * float copy fa (arrays of length cap) */
+static void eval_range_f(const float *fa, int cap, int j0, int j1, int nt, const float *x,
+                         const float *y, const float *z, float *u, float *v, float *w)
+{
+    if (j1 <= j0) return;
+    wake_segments_velocity_f(nt, x, y, z, j1 - j0, fa + j0, fa + cap + j0, fa + 2 * cap + j0,
+                             fa + 3 * cap + j0, fa + 4 * cap + j0, fa + 5 * cap + j0,
+                             fa + 6 * cap + j0, fa + 7 * cap + j0, u, v, w);
+}
+
+/* the slow part at the points of every blade: everything but the blade's own block (single
+ * precision: fa is the float copy of S) */
+static void eval_slow(const WakeConfig *c, const WakeInputs *in, const Segs *S, const float *fa,
                       double (*out)[WK_MAX_PTS][3])
 {
-    double u[WK_MAX_PTS], v[WK_MAX_PTS], w[WK_MAX_PTS];
+    float x[WK_MAX_PTS], y[WK_MAX_PTS], z[WK_MAX_PTS], u[WK_MAX_PTS], v[WK_MAX_PTS],
+        w[WK_MAX_PTS];
     for (int b = 0; b < c->nb; b++) {
-        memset(u, 0, sizeof(u));
-        memset(v, 0, sizeof(v));
-        memset(w, 0, sizeof(w));
-        eval_range(S, 0, S->blockStart[b], c->nPts, in->px[b], in->py[b], in->pz[b], u, v, w);
-        eval_range(S, S->blockEnd[b], S->n, c->nPts, in->px[b], in->py[b], in->pz[b], u, v, w);
         for (int s = 0; s < c->nPts; s++) {
-            out[b][s][0] = u[s];
-            out[b][s][1] = v[s];
-            out[b][s][2] = w[s];
+            x[s] = (float)in->px[b][s];
+            y[s] = (float)in->py[b][s];
+            z[s] = (float)in->pz[b][s];
+            u[s] = v[s] = w[s] = 0.0f;
+        }
+        eval_range_f(fa, S->cap, 0, S->blockStart[b], c->nPts, x, y, z, u, v, w);
+        eval_range_f(fa, S->cap, S->blockEnd[b], S->n, c->nPts, x, y, z, u, v, w);
+        for (int s = 0; s < c->nPts; s++) {
+            out[b][s][0] = (double)u[s];
+            out[b][s][1] = (double)v[s];
+            out[b][s][2] = (double)w[s];
         }
     }
 }
@@ -436,15 +480,21 @@ typedef struct {
     /* node targets (all blades, contiguous) and velocities */
     double *x, *y, *z, *u, *v, *w;
     double (*px)[WK_MAX_NODES], (*py)[WK_MAX_NODES], (*pz)[WK_MAX_NODES];
+    float *fmem; /* single-precision copies for the node marching: 8 x segments, 6 x nodes */
 } Scratch;
 
-static int scratch_alloc(const WakeConfig *c, Scratch *K)
+/* full: everything a wake step needs; otherwise only what the blades' own near fields need
+ * (total_induced between wake steps: the block segments and the polylines; a tenth of the
+ * memory, which calloc zeroes at every rotor step) */
+static int scratch_alloc(const WakeConfig *c, Scratch *K, int full)
 {
     memset(K, 0, sizeof(*K));
-    if (segs_alloc(&K->S, segs_capacity(c))) return 1;
+    const int blockCap = c->nb * ((c->nPts + 1) * c->nNear + c->nNear + 2 + c->nPts);
+    if (segs_alloc(&K->S, full ? segs_capacity(c) : blockCap)) return 1;
     const int pn = c->nNodes + c->nFar + 2;
-    const int nt = c->nb * c->nNodes;
-    K->polyMem = (double *)calloc((size_t)(3 * pn * c->nb + 6 * nt + 3 * WK_MAX_BLADES * WK_MAX_NODES),
+    const int nt = full ? c->nb * c->nNodes : 0;
+    K->polyMem = (double *)calloc((size_t)(3 * pn * c->nb + 6 * nt +
+                                           (full ? 3 * WK_MAX_BLADES * WK_MAX_NODES : 0)),
                                   sizeof(double));
     if (!K->polyMem) {
         segs_free(&K->S);
@@ -467,6 +517,13 @@ static int scratch_alloc(const WakeConfig *c, Scratch *K)
     K->px = (double (*)[WK_MAX_NODES])m;
     K->py = (double (*)[WK_MAX_NODES])(m + WK_MAX_BLADES * WK_MAX_NODES);
     K->pz = (double (*)[WK_MAX_NODES])(m + 2 * WK_MAX_BLADES * WK_MAX_NODES);
+    if (!full) return 0;
+    K->fmem = (float *)calloc((size_t)(8 * K->S.cap + 6 * nt), sizeof(float));
+    if (!K->fmem) {
+        segs_free(&K->S);
+        free(K->polyMem);
+        return 1;
+    }
     return 0;
 }
 
@@ -474,6 +531,7 @@ static void scratch_free(Scratch *K)
 {
     segs_free(&K->S);
     free(K->polyMem);
+    free(K->fmem);
 }
 
 /* velocities (free stream + induced) at the nodes (nx..) from the sources in K->S */
@@ -488,12 +546,24 @@ static void node_velocities(const WakeConfig *c, const WakeInputs *in,
             K->y[b * N + k] = ny[b][k];
             K->z[b * N + k] = nz[b][k];
         }
+    /* single precision (wake_segments_velocity_f): segments and nodes copied, the induced
+     * velocity accumulated in float and added to the free stream in double */
+    const int cap = K->S.cap;
+    float *fa = K->fmem, *fs = K->fmem + 8 * cap;
+    segs_to_float(&K->S, fa);
     for (int i = 0; i < nt; i++) {
-        K->u[i] = in->vinf[0];
-        K->v[i] = in->vinf[1];
-        K->w[i] = in->vinf[2];
+        fs[i] = (float)K->x[i];
+        fs[nt + i] = (float)K->y[i];
+        fs[2 * nt + i] = (float)K->z[i];
+        fs[3 * nt + i] = fs[4 * nt + i] = fs[5 * nt + i] = 0.0f;
     }
-    eval_range(&K->S, 0, K->S.n, nt, K->x, K->y, K->z, K->u, K->v, K->w);
+    eval_range_f(fa, cap, 0, K->S.n, nt, fs, fs + nt, fs + 2 * nt, fs + 3 * nt, fs + 4 * nt,
+                 fs + 5 * nt);
+    for (int i = 0; i < nt; i++) {
+        K->u[i] = in->vinf[0] + (double)fs[3 * nt + i];
+        K->v[i] = in->vinf[1] + (double)fs[4 * nt + i];
+        K->w[i] = in->vinf[2] + (double)fs[5 * nt + i];
+    }
 }
 
 static void live_strengths(const WakeConfig *c, const WakeInputs *in, double *g)
@@ -510,8 +580,9 @@ static void slow_parts(WakeState *ws, const WakeConfig *c, const WakeInputs *in,
     build_sources(c, in, (const double (*)[WK_MAX_NODES])ws->tx,
                   (const double (*)[WK_MAX_NODES])ws->ty, (const double (*)[WK_MAX_NODES])ws->tz,
                   (const double (*)[WK_MAX_NODES])ws->tg, (const double (*)[WK_MAX_PTS][3])ws->w,
-                  0.0, gl, K->polys, &K->S);
-    eval_slow(c, in, &K->S, ws->wA);
+                  0.0, gl, 0, K->polys, &K->S);
+    segs_to_float(&K->S, K->fmem);
+    eval_slow(c, in, &K->S, K->fmem, ws->wA);
     ws->diskW = c->diskLines > 0 ? disk_probe(c, in, &K->S) : 0.0;
     const double dt = c->dpsi / c->omega;
     for (int b = 0; b < c->nb; b++)
@@ -525,8 +596,9 @@ static void slow_parts(WakeState *ws, const WakeConfig *c, const WakeInputs *in,
     build_sources(c, &nxt, (const double (*)[WK_MAX_NODES])K->px,
                   (const double (*)[WK_MAX_NODES])K->py, (const double (*)[WK_MAX_NODES])K->pz,
                   (const double (*)[WK_MAX_NODES])ws->tg, (const double (*)[WK_MAX_PTS][3])ws->w,
-                  c->dpsi, gl, K->polys, &K->S);
-    eval_slow(c, &nxt, &K->S, ws->wB);
+                  c->dpsi, gl, 0, K->polys, &K->S);
+    segs_to_float(&K->S, K->fmem);
+    eval_slow(c, &nxt, &K->S, K->fmem, ws->wB);
 }
 
 /* the own near field of every blade at the present instant, plus the interpolated slow part */
@@ -539,7 +611,7 @@ static void total_induced(WakeState *ws, const WakeConfig *c, const WakeInputs *
     build_sources(c, in, (const double (*)[WK_MAX_NODES])ws->tx,
                   (const double (*)[WK_MAX_NODES])ws->ty, (const double (*)[WK_MAX_NODES])ws->tz,
                   (const double (*)[WK_MAX_NODES])ws->tg, (const double (*)[WK_MAX_PTS][3])ws->w,
-                  phase, gl, K->polys, &K->S);
+                  phase, gl, 1, K->polys, &K->S);
     double f = phase / c->dpsi;
     f = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f);
     double u[WK_MAX_PTS], v[WK_MAX_PTS], w[WK_MAX_PTS];
@@ -596,7 +668,7 @@ void wake_init(WakeState *ws, const WakeConfig *c, const WakeInputs *in, double 
         for (int s = 0; s < np; s++) ws->last.gamma[b][s] = ws->gf[b][s];
     in = &ws->last;
     Scratch K;
-    if (scratch_alloc(c, &K)) return; /* w stays the uniform guess */
+    if (scratch_alloc(c, &K, 1)) return; /* w stays the uniform guess */
     slow_parts(ws, c, in, &K);
     total_induced(ws, c, in, t, &K);
     scratch_free(&K);
@@ -629,9 +701,10 @@ int wake_update(WakeState *ws, const WakeConfig *c, const WakeInputs *inRaw, dou
     const WakeInputs *in = &inF;
     const double dtN = c->dpsi / c->omega;
     Scratch K;
-    if (scratch_alloc(c, &K)) return 2;
+    const int stepNow = t - ws->tLast >= dtN * (1.0 - 1e-9);
+    if (scratch_alloc(c, &K, stepNow)) return 2;
     int rc = 0;
-    if (t - ws->tLast >= dtN * (1.0 - 1e-9)) {
+    if (stepNow) {
         const double dt = t - ws->tLast;
         const int N = c->nNodes, nt = c->nb * N;
         double gPrev[WK_MAX_BLADES], gNow[WK_MAX_BLADES];
@@ -642,7 +715,7 @@ int wake_update(WakeState *ws, const WakeConfig *c, const WakeInputs *inRaw, dou
                       (const double (*)[WK_MAX_NODES])ws->ty,
                       (const double (*)[WK_MAX_NODES])ws->tz,
                       (const double (*)[WK_MAX_NODES])ws->tg,
-                      (const double (*)[WK_MAX_PTS][3])ws->w, 0.0, gPrev, K.polys, &K.S);
+                      (const double (*)[WK_MAX_PTS][3])ws->w, 0.0, gPrev, 0, K.polys, &K.S);
         node_velocities(c, &ws->last, (const double (*)[WK_MAX_NODES])ws->tx,
                         (const double (*)[WK_MAX_NODES])ws->ty,
                         (const double (*)[WK_MAX_NODES])ws->tz, &K);
@@ -665,7 +738,7 @@ int wake_update(WakeState *ws, const WakeConfig *c, const WakeInputs *inRaw, dou
         build_sources(c, in, (const double (*)[WK_MAX_NODES])K.px,
                       (const double (*)[WK_MAX_NODES])K.py, (const double (*)[WK_MAX_NODES])K.pz,
                       (const double (*)[WK_MAX_NODES])ws->tg,
-                      (const double (*)[WK_MAX_PTS][3])ws->w, c->omega * dt, gNow, K.polys,
+                      (const double (*)[WK_MAX_PTS][3])ws->w, c->omega * dt, gNow, 0, K.polys,
                       &K.S);
         node_velocities(c, in, (const double (*)[WK_MAX_NODES])K.px,
                         (const double (*)[WK_MAX_NODES])K.py,

@@ -109,5 +109,10 @@ void wake_segments_velocity(int nt, const double *x, const double *y, const doub
                             const double *bx, const double *by, const double *bz,
                             const double *g, const double *rc2, double *u, double *v,
                             double *w);
+/* the same in single precision (the node marching and the slow part at the blades) */
+void wake_segments_velocity_f(int nt, const float *x, const float *y, const float *z, int ns,
+                              const float *ax, const float *ay, const float *az,
+                              const float *bx, const float *by, const float *bz,
+                              const float *g, const float *rc2, float *u, float *v, float *w);
 
 #endif
