@@ -624,3 +624,61 @@ void lu_solve(int n, const double *LU, const int *piv, double *b)
         b[i] = s / LU[(size_t)i * n + i];
     }
 }
+
+/* C = A B for n x n row-major matrices (C must not alias A or B) */
+static void mat_mul(int n, const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < n; i++) {
+        double *c = C + (size_t)i * n;
+        for (int j = 0; j < n; j++) c[j] = 0.0;
+        for (int k = 0; k < n; k++) {
+            const double a = A[(size_t)i * n + k];
+            if (a == 0.0) continue;
+            const double *b = B + (size_t)k * n;
+            for (int j = 0; j < n; j++) c[j] += a * b[j];
+        }
+    }
+}
+
+int mat_expm(int n, const double *A, double *E)
+{
+    const size_t nn = (size_t)n * n;
+    double *X = calloc(3 * nn, sizeof *X);
+    if (!X) return 1;
+    double *T = X + nn, *U = T + nn;
+    /* scaling: the 1-norm of A / 2^s at most 1/2 */
+    double norm = 0.0;
+    for (int j = 0; j < n; j++) {
+        double c = 0.0;
+        for (int i = 0; i < n; i++) c += fabs(A[(size_t)i * n + j]);
+        norm = fmax(norm, c);
+    }
+    if (!isfinite(norm)) {
+        free(X);
+        return 1;
+    }
+    int s = 0;
+    while (norm > 0.5 && s < 200) {
+        norm *= 0.5;
+        s++;
+    }
+    const double scale = ldexp(1.0, -s);
+    for (size_t k = 0; k < nn; k++) X[k] = A[k] * scale;
+    /* Taylor polynomial of degree 18 by Horner: E = I + X (I + X/2 (I + X/3 (...))); with
+     * |X| <= 1/2 the remainder is below 0.5^19 / 19! ~ 2e-23, under round-off */
+    for (size_t k = 0; k < nn; k++) E[k] = 0.0;
+    for (int i = 0; i < n; i++) E[(size_t)i * n + i] = 1.0;
+    for (int m = 18; m >= 1; m--) {
+        mat_mul(n, X, E, T);
+        for (size_t k = 0; k < nn; k++) E[k] = T[k] / m;
+        for (int i = 0; i < n; i++) E[(size_t)i * n + i] += 1.0;
+    }
+    for (int q = 0; q < s; q++) { /* squaring: exp(A) = exp(A / 2^s)^(2^s) */
+        mat_mul(n, E, E, U);
+        memcpy(E, U, nn * sizeof *E);
+    }
+    free(X);
+    for (size_t k = 0; k < nn; k++)
+        if (!isfinite(E[k])) return 1;
+    return 0;
+}

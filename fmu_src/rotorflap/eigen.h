@@ -45,4 +45,9 @@ int lu_factor(int n, double *A, int *piv);
 /* Solves A x = b with the factors of lu_factor; b is overwritten by x. */
 void lu_solve(int n, const double *LU, const int *piv, double *b);
 
+/* Matrix exponential E = exp(A) of an n x n row-major matrix by scaling and squaring of a
+ * degree-18 Taylor polynomial (the scaled 1-norm at most 1/2).  Returns 0, or 1 on a
+ * non-finite input or result or when out of memory. */
+int mat_expm(int n, const double *A, double *E);
+
 #endif

@@ -69,7 +69,8 @@ enum {
     VR_STRADIUS = 3100, VR_STINFLOW = 3150, VR_STNORMAL = 3200, VR_TSTALL = 3300, VR_TCAP, VR_TMAXCOLL, VR_TREBUILD, VR_MODESCOLL,
     VR_UNSTEADY = 3500, VR_UA_A1, VR_UA_B1, VR_UA_A2, VR_UA_B2, VR_UA_KNC, VR_UA_TP, VR_UA_TF,
     VR_UA_TV, VR_UA_TVL, VR_UA_ETA, VR_UA_CPV, VR_UA_CN1, VR_UA_ST,
-    VR_OUTLOADS = 4100
+    VR_OUTLOADS = 4100,
+    VR_SCHEME = 4350
 };
 
 #define OFF(f) offsetof(ModelData, f)
@@ -258,6 +259,11 @@ static const VarDesc VARIABLES[] = {
          "internal integration steps per revolution (fixed azimuth grid)"),
     IPAR("solver.maxIterations", VR_MAXIT, p.maxIterations, 1, LIM(1, 50),
          "fixed-point iterations on the aerodynamic forcing per step"),
+    IPAR("solver.scheme", VR_SCHEME, p.scheme, 0, LIM(0, 1),
+         "time integration of the blade and flap DOFs: 0 Newmark average acceleration "
+         "(trapezoidal); 1 the linear structure (modal mass, damping, stiffness, flap and "
+         "actuator) propagated exactly over the step, the aerodynamic and inertial forcing "
+         "linear over it (docs/ROTOR.md)"),
     IPAR("solver.outputLoads", VR_OUTLOADS, p.outputLoads, 0, LIM(0, 1),
          "air loads in the outputs (hub, gauge and hinge loads, aero.*): 0 those of each "
          "blade's last forcing evaluation in the step, which its accelerations were solved "

@@ -84,6 +84,7 @@ void rotor_default_params(RotorParams *p)
     p->maxIterations = 1;
     p->iterTolerance = 1e-6;
     p->outputLoads = 0;
+    p->scheme = RF_SCHEME_NEWMARK;
     p->nGauges = 0;
     rotor_ua_default_params(p);
 }
@@ -131,6 +132,9 @@ int rotor_check_params(const RotorParams *p, char *err, size_t errlen)
           "solver.stepsPerRev = %d: allowed range [36, 7200]", p->stepsPerRev);
     CHECK(p->maxIterations >= 1 && p->maxIterations <= 50,
           "solver.maxIterations = %d: allowed range [1, 50]", p->maxIterations);
+    CHECK(p->scheme == RF_SCHEME_NEWMARK || p->scheme == RF_SCHEME_EXACT,
+          "solver.scheme = %d: allowed values 0 (Newmark average acceleration) and 1 (exact "
+          "structural propagator, forcing linear over the step)", p->scheme);
     CHECK(p->outputLoads == 0 || p->outputLoads == 1,
           "solver.outputLoads = %d: allowed values 0 (the step's last evaluation) and 1 "
           "(re-evaluated at the state reached)", p->outputLoads);
@@ -751,6 +755,48 @@ static int build_effective(Rotor *r, double h, double *A, int *piv, int n)
     return lu_factor(n, A, piv);
 }
 
+/* solver.scheme = 1: the exact propagator of M z'' + D z' + K z = u(t) over a step h with u
+ * linear over it (first-order hold), from the exponential of the augmented matrix
+ *     C = [[0, I, 0, 0], [-M^-1 K, -M^-1 D, M^-1, 0], [0, 0, 0, I], [0, 0, 0, 0]]
+ * for (z, z', v, g), v' = g, g' = 0 (Van Loan): exp(C h) = [[Phi, Ga, Gb], [0, I, h I], [0, 0, I]],
+ * so y1 = Phi y0 + Ga u0 + Gb (u1 - u0) / h.  The linear structure then has no phase or
+ * amplitude error at any frequency (the Newmark rule shifts a mode at w by (w h)^2 / 12, which
+ * the near-resonant blade modes amplify in the N/rev hub loads); what is left is the forcing's
+ * interpolation, O(h^2) without that amplification. */
+static int build_propagator(Rotor *r, double h, int ns)
+{
+    const int n2 = 2 * ns, N = 4 * ns;
+    for (int i = 0; i < ns; i++)
+        for (int j = 0; j < ns; j++) r->Mlu[i * ns + j] = r->M[i][j];
+    if (lu_factor(ns, r->Mlu, r->Mpiv)) return 1;
+    double *C = calloc((size_t)2 * N * N, sizeof *C);
+    if (!C) return 1;
+    double *E = C + (size_t)N * N;
+    double col[RF_MAX_MODES + 1];
+    for (int j = 0; j < ns; j++) {
+        C[j * N + ns + j] = h;                /* z' */
+        C[(n2 + j) * N + 3 * ns + j] = h;      /* v' = g */
+        for (int blk = 0; blk < 3; blk++) {  /* columns of M^-1 K, M^-1 D, M^-1 */
+            for (int i = 0; i < ns; i++)
+                col[i] = blk == 0 ? r->K[i][j] : blk == 1 ? r->D[i][j] : (i == j ? 1.0 : 0.0);
+            lu_solve(ns, r->Mlu, r->Mpiv, col);
+            const double sg = blk == 2 ? h : -h;
+            for (int i = 0; i < ns; i++) C[(ns + i) * N + blk * ns + j] = sg * col[i];
+        }
+    }
+    int rc = mat_expm(N, C, E);
+    if (!rc)
+        for (int i = 0; i < n2; i++) {
+            for (int j = 0; j < n2; j++) r->expPhi[i * n2 + j] = E[i * N + j];
+            for (int j = 0; j < ns; j++) {
+                r->expG0[i * ns + j] = E[i * N + n2 + j];
+                r->expG1[i * ns + j] = E[i * N + 3 * ns + j] / h;
+            }
+        }
+    free(C);
+    return rc;
+}
+
 /* number of DOFs integrated (the flap DOF only in the coupled model) */
 static int n_solve(const Rotor *r, const RotorParams *p)
 {
@@ -899,6 +945,11 @@ static int build_structure(Rotor *r, const RotorParams *p, double theta0, char *
     const int ns = n_solve(r, p);
     if (build_effective(r, r->hNominal, r->Aeff, r->piv, ns)) {
         snprintf(err, errlen, "singular structural system (check blade.nModes and flap inputs)");
+        return 1;
+    }
+    if (p->scheme == RF_SCHEME_EXACT && build_propagator(r, r->hNominal, ns)) {
+        snprintf(err, errlen, "solver.scheme = 1: no exact structural propagator (singular mass "
+                 "matrix or non-finite exponential; check blade.nModes and flap inputs)");
         return 1;
     }
 
@@ -1145,7 +1196,8 @@ typedef struct {
 } StepSums;
 
 static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, int b, double t1,
-                         double h, const double *Aeff, const int *piv, BladeAeroSums *sumsOut)
+                         double h, const double *Aeff, const int *piv, int exact,
+                         BladeAeroSums *sumsOut)
 {
     const int nm = r->nm, nz = r->nz;
     const int ns = n_solve(r, p);
@@ -1180,12 +1232,39 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
     if (nz > nm && ns == nm) {
         zdd1[nm] = dPdd;
     }
+    /* solver.scheme = 1: the free part of the exact step, Phi y0 + (G0 - G1) u0, with u0 the
+     * forcing the accelerations at t0 were solved with (M z'' + D z' + K z at t0) */
+    double yB[2 * (RF_MAX_MODES + 1)], zE[RF_MAX_MODES + 1], zdE[RF_MAX_MODES + 1];
+    if (exact) {
+        const int n2 = 2 * ns;
+        double y0[2 * (RF_MAX_MODES + 1)], u0[RF_MAX_MODES + 1];
+        for (int i = 0; i < ns; i++) {
+            double acc = 0.0;
+            for (int j = 0; j < ns; j++)
+                acc += r->M[i][j] * bs->zdd[j] + r->D[i][j] * bs->zd[j] + r->K[i][j] * bs->z[j];
+            u0[i] = acc;
+            y0[i] = bs->z[i];
+            y0[ns + i] = bs->zd[i];
+        }
+        for (int i = 0; i < n2; i++) {
+            const double *ph = r->expPhi + i * n2, *g0 = r->expG0 + i * ns, *g1 = r->expG1 + i * ns;
+            double acc = 0.0;
+            for (int j = 0; j < n2; j++) acc += ph[j] * y0[j];
+            for (int j = 0; j < ns; j++) acc += (g0[j] - g1[j]) * u0[j];
+            yB[i] = acc;
+        }
+    }
     const int iterMax = p->maxIterations; /* vacuum too: the foreshortening Coriolis terms are nonlinear */
     for (int it = 0; it < iterMax; it++) {
         for (int i = 0; i < nz; i++) {
             z1[i] = zp[i] + 0.25 * h * h * zdd1[i];
             zd1[i] = zdp[i] + 0.5 * h * zdd1[i];
         }
+        if (exact && it > 0) /* the last exact step's end state */
+            for (int i = 0; i < ns; i++) {
+                z1[i] = zE[i];
+                zd1[i] = zdE[i];
+            }
         if (nz > nm && ns == nm) {
             z1[nm] = dP;
             zd1[nm] = dPd;
@@ -1195,14 +1274,31 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         blade_forcing(r, p, in, b, psi, z1, zd1, zdd1, f, &sums, &r->airLoads[b], h, NULL);
         for (int i = 0; i < ns; i++) {
             double acc = r->F0[i] + f[i];
-            for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdp[j] + r->K[i][j] * zp[j];
+            if (!exact)
+                for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdp[j] + r->K[i][j] * zp[j];
             /* prescribed flap: its motion forces the blade rows */
             if (nz > nm && ns == nm)
                 acc -= r->M[i][nm] * dPdd + r->D[i][nm] * dPd + r->K[i][nm] * dP;
             rhs[i] = acc;
         }
         if (ns > nm) rhs[nm] += p->actuatorStiffness * ua + p->actuatorDamping * uad;
-        lu_solve(ns, Aeff, piv, rhs);
+        if (exact) { /* rhs = u1: the end state, then its accelerations from the equations */
+            const int n2 = 2 * ns;
+            for (int i = 0; i < n2; i++) {
+                const double *g1 = r->expG1 + i * ns;
+                double acc = yB[i];
+                for (int j = 0; j < ns; j++) acc += g1[j] * rhs[j];
+                if (i < ns) zE[i] = acc;
+                else zdE[i - ns] = acc;
+            }
+            for (int i = 0; i < ns; i++) {
+                double acc = rhs[i];
+                for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdE[j] + r->K[i][j] * zE[j];
+                rhs[i] = acc;
+            }
+            lu_solve(ns, r->Mlu, r->Mpiv, rhs);
+        } else
+            lu_solve(ns, Aeff, piv, rhs);
         double change = 0.0, scale = 1e-30;
         for (int i = 0; i < ns; i++) {
             change = fmax(change, fabs(rhs[i] - zdd1[i]));
@@ -1218,6 +1314,11 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         bs->zd[i] = zdp[i] + 0.5 * h * zdd1[i];
         bs->zdd[i] = zdd1[i];
     }
+    if (exact)
+        for (int i = 0; i < ns; i++) {
+            bs->z[i] = zE[i];
+            bs->zd[i] = zdE[i];
+        }
     if (nz > nm && ns == nm) {
         bs->z[nm] = dP;
         bs->zd[nm] = dPd;
@@ -1301,7 +1402,11 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         }
         BladeAeroSums sums[RF_NB];
         rotor_ph_predict(r, p, in, h, p->omega * (t1 - r->t0)); /* Peters-He: lamDist at t1 */
-        for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, &sums[b]);
+        InflowState inflowStart;
+        const int heun = rotor_inflow_predict(r, p, in, h, &inflowStart);
+        /* the exact propagator is built for the nominal step; a partial step is Newmark's */
+        const int exact = p->scheme == RF_SCHEME_EXACT && A == r->Aeff;
+        for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, exact, &sums[b]);
         for (int b = 0; b < RF_NB; b++) {
             if (sums[b].clamped && r->stepClamps == 0) {
                 r->clampBlade = b + 1;
@@ -1313,7 +1418,8 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
             r->stepClamps += sums[b].clamped;
             r->clampCount += sums[b].clamped;
         }
-        if (rotor_inflow_update(r, p, in, sums, h, p->omega * (t1 - r->t0), err, errlen))
+        if (rotor_inflow_update(r, p, in, sums, h, p->omega * (t1 - r->t0),
+                                heun ? &inflowStart : NULL, err, errlen))
             return 1;
         rotor_revolution_bookkeeping(r, p, in, sums, p->omega * (t1 - r->t0), h);
         if (r->rebuildPending) {

@@ -29,6 +29,9 @@
 #define RF_UA_POINTS (RF_AERO_POINTS + RF_FLAP_POINTS)
 
 typedef enum { FLAP_COUPLED = 1, FLAP_PRESCRIBED = 2, FLAP_HIL = 3 } FlapModel;
+/* solver.scheme: 0 Newmark average acceleration (trapezoidal) for the whole equation; 1 the
+ * linear structure (M, D, K) propagated exactly, the forcing linear over the step */
+typedef enum { RF_SCHEME_NEWMARK = 0, RF_SCHEME_EXACT = 1 } RfScheme;
 
 typedef struct {
     /* rotor */
@@ -80,6 +83,7 @@ typedef struct {
     int stepsPerRev;
     int maxIterations;
     double iterTolerance;
+    int scheme;              /* time integration of the blade DOFs (RF_SCHEME_*) */
     int outputLoads;         /* air loads in the outputs: 0 those of the step's last evaluation
                                 (Rotor.airLoads), 1 re-evaluated at the state reached */
     /* free-response initial perturbations (added to the static equilibrium) */
@@ -185,6 +189,15 @@ typedef struct {
     double hNominal;
     double Aeff[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     int piv[RF_MAX_MODES + 1];
+    /* solver.scheme = 1 (RF_SCHEME_EXACT): the exact propagator of the linear structure over
+     * the nominal step, y1 = Phi y0 + G0 u0 + G1 (u1 - u0) for y = (z, z') of the ns solved DOFs
+     * and the forcing u linear over the step (row-major, 2 ns x 2 ns and 2 ns x ns), and the
+     * LU factors of M (accelerations from the equations at the step's end) */
+    double expPhi[4 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expG0[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expG1[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double Mlu[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    int Mpiv[RF_MAX_MODES + 1];
     /* unsteady aerodynamics (aero.unsteady >= 1): constants with the static fit of the section
      * table, the sections without and with the flap */
     UaParams uaParams;

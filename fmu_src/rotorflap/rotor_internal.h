@@ -43,8 +43,17 @@ static inline double msum(const BladeShape *sh, int comp, const double *q, int n
  * the start; the blades' states are those at the end of the step) from the blades'
  * aerodynamic sums.  Returns 0, or nonzero with err filled (a distributed model that failed). */
 int rotor_inflow_update(Rotor *r, const RotorParams *p, const RotorInputs *in,
-                        const BladeAeroSums *sums, double h, double psi1, char *err,
-                        size_t errlen);
+                        const BladeAeroSums *sums, double h, double psi1,
+                        const InflowState *start, char *err, size_t errlen);
+
+/* solver.scheme = 1 with Pitt-Peters inflow: saves the states at the step's start in *start
+ * and sets r->inflow to the explicit Euler prediction at its end (the rates from the loads at
+ * the start, r->ctFiltered etc.), which the step's air loads use; rotor_inflow_update with
+ * that start then takes the trapezoidal (Heun) update, second order like the exact structural
+ * step.  Returns 1 when it did (start filled), 0 otherwise (the update is the explicit Euler
+ * step with the states at the start, start not needed). */
+int rotor_inflow_predict(Rotor *r, const RotorParams *p, const RotorInputs *in, double h,
+                         InflowState *start);
 
 /* Peters-He adaptor (rotor_peters_he.c): initial states (uniform momentum inflow for the
  * thrust coefficient ct0) with lamDist and the first-harmonic fit filled, and the update

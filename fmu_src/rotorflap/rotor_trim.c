@@ -13,9 +13,25 @@
 #define MODES_RETUNE (0.05 * PI / 180.0)
 
 /* inflow update over one step from the blade aerodynamic sums */
+int rotor_inflow_predict(Rotor *r, const RotorParams *p, const RotorInputs *in, double h,
+                         InflowState *start)
+{
+    if (p->scheme != RF_SCHEME_EXACT || p->inflowModel != INFLOW_PITT_PETERS || p->rho <= 0.0)
+        return 0;
+    *start = r->inflow;
+    InflowState rate;
+    inflow_pitt_peters_rates(&r->inflow, r->ctFiltered, r->clFiltered, r->cmFiltered,
+                             in->advanceRatio, in->shaftAngle, &rate);
+    const double dpsi = p->omega * h;
+    r->inflow.lambda0 += dpsi * rate.lambda0;
+    r->inflow.lambdaC += dpsi * rate.lambdaC;
+    r->inflow.lambdaS += dpsi * rate.lambdaS;
+    return 1;
+}
+
 int rotor_inflow_update(Rotor *r, const RotorParams *p, const RotorInputs *in,
-                        const BladeAeroSums *sums, double h, double psi1, char *err,
-                        size_t errlen)
+                        const BladeAeroSums *sums, double h, double psi1,
+                        const InflowState *start, char *err, size_t errlen)
 {
     if (p->rho <= 0.0) return 0;
     if (p->inflowModel == INFLOW_FREE_WAKE)
@@ -40,9 +56,18 @@ int rotor_inflow_update(Rotor *r, const RotorParams *p, const RotorInputs *in,
     if (p->inflowModel == INFLOW_PITT_PETERS) {
         InflowState rate;
         inflow_pitt_peters_rates(&r->inflow, CT, CL, CM, mu, ad, &rate);
-        r->inflow.lambda0 += dpsi * rate.lambda0;
-        r->inflow.lambdaC += dpsi * rate.lambdaC;
-        r->inflow.lambdaS += dpsi * rate.lambdaS;
+        if (start) { /* Heun: the mean of the rates at the start and at the predicted end */
+            InflowState rate0;
+            inflow_pitt_peters_rates(start, r->ctFiltered, r->clFiltered, r->cmFiltered, mu, ad,
+                                     &rate0);
+            r->inflow.lambda0 = start->lambda0 + 0.5 * dpsi * (rate0.lambda0 + rate.lambda0);
+            r->inflow.lambdaC = start->lambdaC + 0.5 * dpsi * (rate0.lambdaC + rate.lambdaC);
+            r->inflow.lambdaS = start->lambdaS + 0.5 * dpsi * (rate0.lambdaS + rate.lambdaS);
+        } else {
+            r->inflow.lambda0 += dpsi * rate.lambda0;
+            r->inflow.lambdaC += dpsi * rate.lambdaC;
+            r->inflow.lambdaS += dpsi * rate.lambdaS;
+        }
         r->ctFiltered = CT;
         r->clFiltered = CL;
         r->cmFiltered = CM;
