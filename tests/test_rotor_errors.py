@@ -236,6 +236,7 @@ def assert_recovered(res: dict[str, Any], reference: list[list[float]]) -> None:
     ("actuator.stiffness", -1.0),
     ("blade.root.flapSpring", -1.0),
     ("aero.liftSlope", -1.0),
+    ("solver.scheme", -1),
 ])
 @pytest.mark.parametrize("where", ["instantiated", "initializationMode"])
 def test_negative_value_rejected_by_set(name: str, value: float, where: str,

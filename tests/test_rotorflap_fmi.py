@@ -48,6 +48,7 @@ FAST: dict[str, Any] = {"blade.nModes": 4, "aero.stations": 8, "solver.stepsPerR
 FLIGHT: dict[str, Any] = dict(FAST, **{"flight.advanceRatio": 0.2, "control.collective": 0.1,
                                         "actuator.input[1]": 0.02, "actuator.input[3]": -0.02})
 C81: dict[str, Any] = dict(FLIGHT, **{"aero.model": 2})  # the C81 table from resources/
+EXACT: dict[str, Any] = dict(FLIGHT, **{"solver.scheme": 1})  # exact structural propagator
 
 # fmpy vs libcosim: relative to each output's largest magnitude, plus an absolute floor for
 # outputs that are pure cancellation noise (e.g. a hub yaw moment of 1e-9 N m)
@@ -200,12 +201,12 @@ def test_two_threads(rotorflap: Path, start: dict[str, Any]) -> None:
     fc.isolated("check_threads", rotorflap, n_steps=150, start_values=start, n_threads=2)
 
 
-@pytest.mark.parametrize("start", [FLIGHT, C81], ids=["analytic", "c81"])
+@pytest.mark.parametrize("start", [FLIGHT, C81, EXACT], ids=["analytic", "c81", "scheme1"])
 def test_state_rollback(rotorflap: Path, start: dict[str, Any]) -> None:
     fc.isolated("check_state_rollback", rotorflap, n_before=40, n_after=40, start_values=start)
 
 
-@pytest.mark.parametrize("start", [FLIGHT, C81], ids=["analytic", "c81"])
+@pytest.mark.parametrize("start", [FLIGHT, C81, EXACT], ids=["analytic", "c81", "scheme1"])
 def test_serialize_into_fresh_instance(rotorflap: Path, start: dict[str, Any]) -> None:
     """The fresh instance is never initialized: the state carries modes, airfoil table and
     inflow, so it needs no file."""

@@ -755,6 +755,18 @@ static int build_effective(Rotor *r, double h, double *A, int *piv, int n)
     return lu_factor(n, A, piv);
 }
 
+/* the forcing of the ns solved DOFs in the blade's current state, M z'' + D z' + K z (what
+ * its accelerations were solved with) */
+static void blade_forcing_now(const Rotor *r, const BladeState *bs, int ns, double *u)
+{
+    for (int i = 0; i < ns; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < ns; j++)
+            acc += r->M[i][j] * bs->zdd[j] + r->D[i][j] * bs->zd[j] + r->K[i][j] * bs->z[j];
+        u[i] = acc;
+    }
+}
+
 /* solver.scheme = 1: the exact propagator of M z'' + D z' + K z = u(t) over a step h with u
  * linear over it (first-order hold), from the exponential of the augmented matrix
  *     C = [[0, I, 0, 0], [-M^-1 K, -M^-1 D, M^-1, 0], [0, 0, 0, I], [0, 0, 0, 0]]
@@ -1017,6 +1029,10 @@ int rotor_rebuild_modes(Rotor *r, const RotorParams *p, double theta0, char *err
         }
     }
     free(old);
+    /* the exact scheme's forcing history is not a state to project: restarted from the
+     * forcing of the projected state (no extrapolation in the next step's predictor) */
+    if (!rc && p->scheme == RF_SCHEME_EXACT)
+        for (int b = 0; b < RF_NB; b++) blade_forcing_now(r, &r->b[b], n_solve(r, p), r->b[b].uPrev);
     r->modeRebuilds++;
     return rc;
 }
@@ -1235,24 +1251,37 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
     /* solver.scheme = 1: the free part of the exact step, Phi y0 + (G0 - G1) u0, with u0 the
      * forcing the accelerations at t0 were solved with (M z'' + D z' + K z at t0) */
     double yB[2 * (RF_MAX_MODES + 1)], zE[RF_MAX_MODES + 1], zdE[RF_MAX_MODES + 1];
+    double u0[RF_MAX_MODES + 1];
     if (exact) {
         const int n2 = 2 * ns;
-        double y0[2 * (RF_MAX_MODES + 1)], u0[RF_MAX_MODES + 1];
+        double y0[2 * (RF_MAX_MODES + 1)], u1[RF_MAX_MODES + 1];
+        blade_forcing_now(r, bs, ns, u0);
         for (int i = 0; i < ns; i++) {
-            double acc = 0.0;
-            for (int j = 0; j < ns; j++)
-                acc += r->M[i][j] * bs->zdd[j] + r->D[i][j] * bs->zd[j] + r->K[i][j] * bs->z[j];
-            u0[i] = acc;
             y0[i] = bs->z[i];
             y0[ns + i] = bs->zd[i];
         }
+        /* the first trial: the exact step with the forcing extrapolated linearly from the last
+         * two steps (ratio capped as for the accelerations) */
+        const double ratio = bs->hPrev > 0.0 ? fmin(h / bs->hPrev, 1.0) : 0.0;
+        for (int i = 0; i < ns; i++) u1[i] = u0[i] + ratio * (u0[i] - bs->uPrev[i]);
         for (int i = 0; i < n2; i++) {
             const double *ph = r->expPhi + i * n2, *g0 = r->expG0 + i * ns, *g1 = r->expG1 + i * ns;
-            double acc = 0.0;
+            double acc = 0.0, tr = 0.0;
             for (int j = 0; j < n2; j++) acc += ph[j] * y0[j];
-            for (int j = 0; j < ns; j++) acc += (g0[j] - g1[j]) * u0[j];
+            for (int j = 0; j < ns; j++) {
+                acc += (g0[j] - g1[j]) * u0[j];
+                tr += g1[j] * u1[j];
+            }
             yB[i] = acc;
+            if (i < ns) zE[i] = acc + tr;
+            else zdE[i - ns] = acc + tr;
         }
+        for (int i = 0; i < ns; i++) {
+            double acc = u1[i];
+            for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdE[j] + r->K[i][j] * zE[j];
+            zdd1[i] = acc;
+        }
+        lu_solve(ns, r->Mlu, r->Mpiv, zdd1);
     }
     const int iterMax = p->maxIterations; /* vacuum too: the foreshortening Coriolis terms are nonlinear */
     for (int it = 0; it < iterMax; it++) {
@@ -1260,7 +1289,7 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
             z1[i] = zp[i] + 0.25 * h * h * zdd1[i];
             zd1[i] = zdp[i] + 0.5 * h * zdd1[i];
         }
-        if (exact && it > 0) /* the last exact step's end state */
+        if (exact) /* the trial: the predicted or the last exact step's end state */
             for (int i = 0; i < ns; i++) {
                 z1[i] = zE[i];
                 zd1[i] = zdE[i];
@@ -1308,6 +1337,8 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         if (change <= p->iterTolerance * scale) break;
     }
     for (int i = 0; i < nz; i++) bs->zddPrev[i] = bs->zdd[i];
+    if (exact) memcpy(bs->uPrev, u0, sizeof(double) * (size_t)ns);
+    else if (p->scheme == RF_SCHEME_EXACT) blade_forcing_now(r, bs, ns, bs->uPrev);
     bs->hPrev = h;
     for (int i = 0; i < nz; i++) {
         bs->z[i] = zp[i] + 0.25 * h * h * zdd1[i];

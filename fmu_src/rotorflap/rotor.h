@@ -150,6 +150,8 @@ typedef struct {
     double z[RF_MAX_MODES + 1], zd[RF_MAX_MODES + 1], zdd[RF_MAX_MODES + 1];
     double zddPrev[RF_MAX_MODES + 1]; /* accelerations one step back (predictor) */
     double hPrev;                     /* that step's length; 0 before the first step */
+    double uPrev[RF_MAX_MODES + 1];   /* solver.scheme = 1: the forcing M z'' + D z' + K z of the
+                                         solved DOFs one step back (predictor) */
 } BladeState;
 
 typedef struct {
