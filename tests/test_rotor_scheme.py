@@ -58,9 +58,8 @@ def test_flap_free_vibration_recurrence_matches_closed_form(scheme: int) -> None
 
 def test_bad_scheme_is_an_error_naming_it() -> None:
     """solver.scheme outside {0, 1}: the FMU refuses it with a message naming the parameter."""
-    with RotorSim({"solver.scheme": 2}) as sim:
-        with pytest.raises(Exception) as exc:
-            sim.initialize()
+    with RotorSim({"solver.scheme": 2}) as sim, pytest.raises(Exception) as exc:
+        sim.initialize()
     text = str(exc.value) + " ".join(getattr(exc.value, "messages", []))
     assert "solver.scheme" in text, text
 
