@@ -778,9 +778,11 @@ static void blade_forcing_now(const Rotor *r, const BladeState *bs, int ns, doub
 static int build_propagator(Rotor *r, double h, int ns)
 {
     const int n2 = 2 * ns, N = 4 * ns;
+    double Mlu[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    int piv[RF_MAX_MODES + 1];
     for (int i = 0; i < ns; i++)
-        for (int j = 0; j < ns; j++) r->Mlu[i * ns + j] = r->M[i][j];
-    if (lu_factor(ns, r->Mlu, r->Mpiv)) return 1;
+        for (int j = 0; j < ns; j++) Mlu[i * ns + j] = r->M[i][j];
+    if (lu_factor(ns, Mlu, piv)) return 1;
     double *C = calloc((size_t)2 * N * N, sizeof *C);
     if (!C) return 1;
     double *E = C + (size_t)N * N;
@@ -791,22 +793,58 @@ static int build_propagator(Rotor *r, double h, int ns)
         for (int blk = 0; blk < 3; blk++) {  /* columns of M^-1 K, M^-1 D, M^-1 */
             for (int i = 0; i < ns; i++)
                 col[i] = blk == 0 ? r->K[i][j] : blk == 1 ? r->D[i][j] : (i == j ? 1.0 : 0.0);
-            lu_solve(ns, r->Mlu, r->Mpiv, col);
+            lu_solve(ns, Mlu, piv, col);
             const double sg = blk == 2 ? h : -h;
-            for (int i = 0; i < ns; i++) C[(ns + i) * N + blk * ns + j] = sg * col[i];
+            for (int i = 0; i < ns; i++) {
+                C[(ns + i) * N + blk * ns + j] = sg * col[i];
+                /* column-major: column j of M^-1 [K D] and of M^-1 */
+                if (blk < 2) r->expMKD[(blk * ns + j) * ns + i] = col[i];
+                else r->expMinv[j * ns + i] = col[i];
+            }
         }
     }
     int rc = mat_expm(N, C, E);
-    if (!rc)
+    if (!rc) /* column-major, columns of 2 ns: Phi, G0 - G1 and G1 */
         for (int i = 0; i < n2; i++) {
-            for (int j = 0; j < n2; j++) r->expPhi[i * n2 + j] = E[i * N + j];
+            for (int j = 0; j < n2; j++) r->expPhi[j * n2 + i] = E[i * N + j];
             for (int j = 0; j < ns; j++) {
-                r->expG0[i * ns + j] = E[i * N + n2 + j];
-                r->expG1[i * ns + j] = E[i * N + 3 * ns + j] / h;
+                const double g1 = E[i * N + 3 * ns + j] / h;
+                r->expG0[j * n2 + i] = E[i * N + n2 + j] - g1;
+                r->expG1[j * n2 + i] = g1;
             }
         }
     free(C);
     return rc;
+}
+
+/* solver.scheme = 1: the end of the exact step for the forcing u at it, (z, z') = yB + G1 u,
+ * and (zdd not NULL) its accelerations z'' = M^-1 u - M^-1 [K D] (z, z') (column-major axpy
+ * loops) */
+static void exact_end(const Rotor *restrict r, int ns, const double *restrict yB,
+                      const double *restrict u, double *restrict z, double *restrict zd,
+                      double *restrict zdd)
+{
+    const int n2 = 2 * ns;
+    double y[2 * (RF_MAX_MODES + 1)];
+    for (int i = 0; i < n2; i++) y[i] = yB[i];
+    for (int j = 0; j < ns; j++) {
+        const double *g = r->expG1 + j * n2, a = u[j];
+        for (int i = 0; i < n2; i++) y[i] += g[i] * a;
+    }
+    for (int i = 0; i < ns; i++) {
+        z[i] = y[i];
+        zd[i] = y[ns + i];
+    }
+    if (!zdd) return;
+    for (int i = 0; i < ns; i++) zdd[i] = 0.0;
+    for (int j = 0; j < ns; j++) {
+        const double *m = r->expMinv + j * ns, a = u[j];
+        for (int i = 0; i < ns; i++) zdd[i] += m[i] * a;
+    }
+    for (int j = 0; j < n2; j++) {
+        const double *m = r->expMKD + j * ns, a = y[j];
+        for (int i = 0; i < ns; i++) zdd[i] -= m[i] * a;
+    }
 }
 
 /* number of DOFs integrated (the flap DOF only in the coupled model) */
@@ -1032,7 +1070,10 @@ int rotor_rebuild_modes(Rotor *r, const RotorParams *p, double theta0, char *err
     /* the exact scheme's forcing history is not a state to project: restarted from the
      * forcing of the projected state (no extrapolation in the next step's predictor) */
     if (!rc && p->scheme == RF_SCHEME_EXACT)
-        for (int b = 0; b < RF_NB; b++) blade_forcing_now(r, &r->b[b], n_solve(r, p), r->b[b].uPrev);
+        for (int b = 0; b < RF_NB; b++) {
+            blade_forcing_now(r, &r->b[b], n_solve(r, p), r->b[b].u);
+            memcpy(r->b[b].uPrev, r->b[b].u, sizeof r->b[b].u);
+        }
     r->modeRebuilds++;
     return rc;
 }
@@ -1171,6 +1212,7 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
             snprintf(err, errlen, "singular mass matrix (flap.inertia too small?)");
             return 1;
         }
+        double sumT = 0.0, sumL = 0.0, sumM = 0.0; /* the rotor's air loads at the start */
         for (int b = 0; b < RF_NB; b++) {
             BladeState *bs = &r->b[b];
             double f[RF_MAX_MODES + 1], rhs[RF_MAX_MODES + 1];
@@ -1189,6 +1231,22 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
             if (ns > r->nm) rhs[r->nm] += p->actuatorStiffness * in->actuatorInput[b];
             lu_solve(ns, A, piv, rhs);
             for (int i = 0; i < ns; i++) bs->zdd[i] = rhs[i];
+            if (p->scheme == RF_SCHEME_EXACT) { /* the forcing these accelerations solve */
+                blade_forcing_now(r, bs, ns, bs->u);
+                memcpy(bs->uPrev, bs->u, sizeof bs->u);
+            }
+            sumT += sums.thrust;
+            sumL += sums.rollM;
+            sumM += sums.pitchM;
+        }
+        /* solver.scheme = 1, Pitt-Peters: the Heun update's first rates from the loads at the
+         * start (not the nominal thrust of the initial inflow, an O(h) error in the first step
+         * that the transient would carry) */
+        if (p->scheme == RF_SCHEME_EXACT && p->inflowModel == INFLOW_PITT_PETERS && p->rho > 0.0) {
+            const double R = p->radius, q = p->rho * PI * R * R * (p->omega * R) * (p->omega * R);
+            r->ctFiltered = sumT / q;
+            r->clFiltered = sumL / (q * R);
+            r->cmFiltered = sumM / (q * R);
         }
     }
     r->revIndex = 0;
@@ -1248,40 +1306,25 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
     if (nz > nm && ns == nm) {
         zdd1[nm] = dPdd;
     }
-    /* solver.scheme = 1: the free part of the exact step, Phi y0 + (G0 - G1) u0, with u0 the
-     * forcing the accelerations at t0 were solved with (M z'' + D z' + K z at t0) */
+    /* solver.scheme = 1: the free part of the exact step, yB = Phi y0 + (G0 - G1) u0, with u0
+     * the forcing the accelerations at t0 were solved with (BladeState.u); the first trial is
+     * the exact step with the forcing extrapolated linearly from the last two steps (ratio
+     * capped as for the accelerations) and the accelerations extrapolated as above */
     double yB[2 * (RF_MAX_MODES + 1)], zE[RF_MAX_MODES + 1], zdE[RF_MAX_MODES + 1];
-    double u0[RF_MAX_MODES + 1];
+    double u1E[RF_MAX_MODES + 1];
     if (exact) {
         const int n2 = 2 * ns;
-        double y0[2 * (RF_MAX_MODES + 1)], u1[RF_MAX_MODES + 1];
-        blade_forcing_now(r, bs, ns, u0);
-        for (int i = 0; i < ns; i++) {
-            y0[i] = bs->z[i];
-            y0[ns + i] = bs->zd[i];
+        double u1[RF_MAX_MODES + 1];
+        for (int i = 0; i < n2; i++) yB[i] = 0.0;
+        for (int j = 0; j < ns; j++) {
+            const double a = bs->z[j], ad = bs->zd[j], u = bs->u[j];
+            const double *c = r->expPhi + j * n2, *cd = r->expPhi + (ns + j) * n2;
+            const double *g = r->expG0 + j * n2;
+            for (int i = 0; i < n2; i++) yB[i] += c[i] * a + cd[i] * ad + g[i] * u;
         }
-        /* the first trial: the exact step with the forcing extrapolated linearly from the last
-         * two steps (ratio capped as for the accelerations) */
         const double ratio = bs->hPrev > 0.0 ? fmin(h / bs->hPrev, 1.0) : 0.0;
-        for (int i = 0; i < ns; i++) u1[i] = u0[i] + ratio * (u0[i] - bs->uPrev[i]);
-        for (int i = 0; i < n2; i++) {
-            const double *ph = r->expPhi + i * n2, *g0 = r->expG0 + i * ns, *g1 = r->expG1 + i * ns;
-            double acc = 0.0, tr = 0.0;
-            for (int j = 0; j < n2; j++) acc += ph[j] * y0[j];
-            for (int j = 0; j < ns; j++) {
-                acc += (g0[j] - g1[j]) * u0[j];
-                tr += g1[j] * u1[j];
-            }
-            yB[i] = acc;
-            if (i < ns) zE[i] = acc + tr;
-            else zdE[i - ns] = acc + tr;
-        }
-        for (int i = 0; i < ns; i++) {
-            double acc = u1[i];
-            for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdE[j] + r->K[i][j] * zE[j];
-            zdd1[i] = acc;
-        }
-        lu_solve(ns, r->Mlu, r->Mpiv, zdd1);
+        for (int i = 0; i < ns; i++) u1[i] = bs->u[i] + ratio * (bs->u[i] - bs->uPrev[i]);
+        exact_end(r, ns, yB, u1, zE, zdE, NULL); /* z'' of the trial: extrapolated (above) */
     }
     const int iterMax = p->maxIterations; /* vacuum too: the foreshortening Coriolis terms are nonlinear */
     for (int it = 0; it < iterMax; it++) {
@@ -1311,21 +1354,9 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
             rhs[i] = acc;
         }
         if (ns > nm) rhs[nm] += p->actuatorStiffness * ua + p->actuatorDamping * uad;
-        if (exact) { /* rhs = u1: the end state, then its accelerations from the equations */
-            const int n2 = 2 * ns;
-            for (int i = 0; i < n2; i++) {
-                const double *g1 = r->expG1 + i * ns;
-                double acc = yB[i];
-                for (int j = 0; j < ns; j++) acc += g1[j] * rhs[j];
-                if (i < ns) zE[i] = acc;
-                else zdE[i - ns] = acc;
-            }
-            for (int i = 0; i < ns; i++) {
-                double acc = rhs[i];
-                for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdE[j] + r->K[i][j] * zE[j];
-                rhs[i] = acc;
-            }
-            lu_solve(ns, r->Mlu, r->Mpiv, rhs);
+        if (exact) { /* rhs = u1: the end state and its accelerations */
+            memcpy(u1E, rhs, sizeof(double) * (size_t)ns);
+            exact_end(r, ns, yB, u1E, zE, zdE, rhs);
         } else
             lu_solve(ns, Aeff, piv, rhs);
         double change = 0.0, scale = 1e-30;
@@ -1337,24 +1368,26 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         if (change <= p->iterTolerance * scale) break;
     }
     for (int i = 0; i < nz; i++) bs->zddPrev[i] = bs->zdd[i];
-    if (exact) memcpy(bs->uPrev, u0, sizeof(double) * (size_t)ns);
-    else if (p->scheme == RF_SCHEME_EXACT) blade_forcing_now(r, bs, ns, bs->uPrev);
+    if (p->scheme == RF_SCHEME_EXACT) memcpy(bs->uPrev, bs->u, sizeof bs->u);
     bs->hPrev = h;
     for (int i = 0; i < nz; i++) {
         bs->z[i] = zp[i] + 0.25 * h * h * zdd1[i];
         bs->zd[i] = zdp[i] + 0.5 * h * zdd1[i];
         bs->zdd[i] = zdd1[i];
     }
-    if (exact)
+    if (exact) {
         for (int i = 0; i < ns; i++) {
             bs->z[i] = zE[i];
             bs->zd[i] = zdE[i];
         }
+        memcpy(bs->u, u1E, sizeof(double) * (size_t)ns);
+    }
     if (nz > nm && ns == nm) {
         bs->z[nm] = dP;
         bs->zd[nm] = dPd;
         bs->zdd[nm] = dPdd;
     }
+    if (!exact && p->scheme == RF_SCHEME_EXACT) blade_forcing_now(r, bs, ns, bs->u); /* partial */
     if (p->unsteady) { /* the indicial states advance once, with the final state of the step */
         BladeAeroSums fin;
         blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &fin, &r->airLoads[b], h, r->ua[b]);

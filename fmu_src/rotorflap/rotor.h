@@ -150,8 +150,9 @@ typedef struct {
     double z[RF_MAX_MODES + 1], zd[RF_MAX_MODES + 1], zdd[RF_MAX_MODES + 1];
     double zddPrev[RF_MAX_MODES + 1]; /* accelerations one step back (predictor) */
     double hPrev;                     /* that step's length; 0 before the first step */
-    double uPrev[RF_MAX_MODES + 1];   /* solver.scheme = 1: the forcing M z'' + D z' + K z of the
-                                         solved DOFs one step back (predictor) */
+    double u[RF_MAX_MODES + 1];       /* solver.scheme = 1: the forcing M z'' + D z' + K z of the
+                                         solved DOFs that z'' was solved with */
+    double uPrev[RF_MAX_MODES + 1];   /* and one step back (predictor) */
 } BladeState;
 
 typedef struct {
@@ -193,13 +194,14 @@ typedef struct {
     int piv[RF_MAX_MODES + 1];
     /* solver.scheme = 1 (RF_SCHEME_EXACT): the exact propagator of the linear structure over
      * the nominal step, y1 = Phi y0 + G0 u0 + G1 (u1 - u0) for y = (z, z') of the ns solved DOFs
-     * and the forcing u linear over the step (row-major, 2 ns x 2 ns and 2 ns x ns), and the
-     * LU factors of M (accelerations from the equations at the step's end) */
+     * and the forcing u linear over the step, all column-major: expPhi (2 ns x 2 ns), expG0 =
+     * G0 - G1 and expG1 (2 ns x ns); the accelerations at the step's end, z'' = M^-1 u -
+     * M^-1 [K D] y: expMinv (ns x ns), expMKD (ns x 2 ns) */
     double expPhi[4 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     double expG0[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     double expG1[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
-    double Mlu[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
-    int Mpiv[RF_MAX_MODES + 1];
+    double expMinv[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expMKD[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     /* unsteady aerodynamics (aero.unsteady >= 1): constants with the static fit of the section
      * table, the sections without and with the flap */
     UaParams uaParams;

@@ -102,10 +102,11 @@ int rotor_check_state(const Rotor *r, const RotorParams *p, char *err, size_t er
     const int ns = (p->flapEnabled && p->flapModel == FLAP_COUPLED) ? r->nz : r->nm;
     if (check_pivots(r->piv, ns, "effective matrix", err, errlen)) return 1;
     if (p->scheme == RF_SCHEME_EXACT) { /* solver.scheme = 1: the propagator and M's factors */
-        if (check_pivots(r->Mpiv, ns, "mass matrix", err, errlen)) return 1;
         for (int k = 0; k < 4 * ns * ns; k++)
-            if (!isfinite(r->expPhi[k]) || (k < 2 * ns * ns && (!isfinite(r->expG0[k]) ||
-                                                                 !isfinite(r->expG1[k]))))
+            if (!isfinite(r->expPhi[k]) ||
+                (k < 2 * ns * ns && (!isfinite(r->expG0[k]) || !isfinite(r->expG1[k]) ||
+                                     !isfinite(r->expMKD[k]))) ||
+                (k < ns * ns && !isfinite(r->expMinv[k])))
                 FAIL("solver.scheme = 1: structural propagator not finite");
     }
     if ((r->geom.hasFlap != 0) || (r->geomFlap.hasFlap != (p->flapEnabled ? 1 : 0)))
@@ -157,7 +158,7 @@ int rotor_check_state(const Rotor *r, const RotorParams *p, char *err, size_t er
             FAIL("blade %d: previous step %g s, allowed 0..%g s", b + 1, bs->hPrev, hN);
         for (int i = 0; i <= RF_MAX_MODES; i++)
             if (!isfinite(bs->z[i]) || !isfinite(bs->zd[i]) || !isfinite(bs->zdd[i]) ||
-                !isfinite(bs->zddPrev[i]) || !isfinite(bs->uPrev[i]))
+                !isfinite(bs->zddPrev[i]) || !isfinite(bs->u[i]) || !isfinite(bs->uPrev[i]))
                 FAIL("blade %d DOF %d: state not finite", b + 1, i + 1);
     }
     if (!isfinite(r->inflow.lambda0) || !isfinite(r->inflow.lambdaC) || !isfinite(r->inflow.lambdaS) ||
