@@ -10,7 +10,9 @@
  * the Newmark average-acceleration rule (trapezoidal: unconditionally
  * stable, conserves the quadratic energy of the linear in-vacuo system to
  * round-off) on a grid fixed in azimuth, with a fixed-point iteration on
- * the state-dependent aerodynamic forcing.
+ * the state-dependent aerodynamic forcing; or (solver.scheme = 1) with the
+ * linear part propagated exactly (matrix exponential) and the forcing linear
+ * over the step (docs/ROTOR.md, "The exact structural propagator").
  */
 #include "rotor.h"
 #include "eigen.h"
