@@ -9,7 +9,8 @@ Flight condition: the bench rotor of bench_rotor.py (5 blades, default modes, Pi
 collective 14 deg, shaft 8.8 deg at mu = 0.3 / 1.1 deg at mu = 0.1, flap inputs zero),
 untrimmed, run --revs revolutions from rest and then one more recorded at every internal
 step.  The 5/rev complex amplitude of each hub load (F_x, F_y, F_z, M_x, M_y in the hub frame)
-is the DFT of that revolution; the error of a setting is |X5 - X5_ref| / |X5_ref| against the
+is the Fourier integral over that revolution by the trapezoidal rule (both ends: second order
+also for the non-periodic part, see harmonic5); the error of a setting is |X5 - X5_ref| / |X5_ref| against the
 reference at the same station count: 2880 steps per revolution, solver.scheme = 1,
 solver.maxIterations = 3, solver.tolerance = 1e-10.  The same run with solver.scheme = 0
 (Newmark) is printed as the reference's own uncertainty (the two schemes' converged answers
@@ -54,25 +55,32 @@ def flight(mu: float) -> dict[str, float]:
 
 
 def harmonic5(un: br.Unpacked, params: dict, revs: int) -> tuple[np.ndarray, np.ndarray]:
-    """5/rev complex amplitudes of LOADS over the last and the last-but-one revolution."""
+    """5/rev complex amplitudes of LOADS over the last and the last-but-one revolution, by the
+    trapezoidal rule over the spr + 1 samples of each (both ends): second order also for the
+    part of the signal that is not periodic (a decaying transient), where the rectangle rule
+    over spr samples is first order in the step and would add an error of its own that falls
+    only as h."""
     spr = int(params.get("solver.stepsPerRev", 360))
     fmu = br.open_fmpy(un, params, "p")
     h = br.REV / spr
     vrs = [un.vars[n].valueReference for n in LOADS]
     t = 0.0
-    for _ in range((revs - 1) * spr):
+    for _ in range((revs - 1) * spr - 1):
         fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         t += h
-    rec = np.empty((2 * spr, len(LOADS)))
-    for k in range(2 * spr):
+    rec = np.empty((2 * spr + 1, len(LOADS)))
+    for k in range(2 * spr + 1):
         fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         t += h
         rec[k] = fmu.getReal(vrs)
     fmu.terminate()
     fmu.freeInstance()
-    psi = 2.0 * np.pi * (np.arange(spr) + 1) / spr
-    e = np.exp(-5j * psi)[:, None] * (2.0 / spr)
-    return (rec[spr:] * e).sum(axis=0), (rec[:spr] * e).sum(axis=0)
+    psi = 2.0 * np.pi * np.arange(spr + 1) / spr
+    e = np.exp(-5j * psi) * (2.0 / spr)
+    e[0] *= 0.5
+    e[-1] *= 0.5
+    e = e[:, None]
+    return (rec[spr:] * e).sum(axis=0), (rec[:spr + 1] * e).sum(axis=0)
 
 
 def wall_per_rev(exe: Path, un: br.Unpacked, params: dict, repeats: int) -> float:
