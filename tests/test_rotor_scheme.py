@@ -5,8 +5,8 @@ Independent answers:
 - the flap on a rigid blade in vacuum is a single undamped oscillator (closed form of
   tools/derive_flap.py, `single_dof_response`, docs/FLAP_DERIVATION.md), so its sampled free
   response obeys the two-step recurrence y[k+1] + y[k-1] = 2 C y[k] exactly, with
-  C = cos(w h) for the exact propagator (solver.scheme = 1: the matrix exponential of the
-  linear structure) and C = (1 - (w h / 2)^2) / (1 + (w h / 2)^2), i.e. the frequency warped
+  C = cos(w h) for the exact propagator (solver.scheme = 1 and 2: the matrix exponential of
+  the linear structure) and C = (1 - (w h / 2)^2) / (1 + (w h / 2)^2), i.e. the frequency warped
   to (2 / h) atan(w h / 2), for the Newmark average-acceleration rule (solver.scheme = 0;
   Hughes, The Finite Element Method, 1987, sec. 9.3, period elongation of the trapezoidal
   rule);
@@ -33,7 +33,7 @@ CHORD = 0.0492 * 5.1816
 HINGE_D = (1.0 - 0.35 - 0.25) * CHORD  # hinge aft of the elastic axis (docs/FLAP_DERIVATION.md)
 
 
-@pytest.mark.parametrize("scheme", [0, 1])
+@pytest.mark.parametrize("scheme", [0, 1, 2])
 def test_flap_free_vibration_recurrence_matches_closed_form(scheme: int) -> None:
     """72 steps per revolution, the flap at 8.4/rev: w h = 0.73, where the two schemes' C
     differ by 2e-2; each must be its closed form to round-off."""
@@ -52,13 +52,14 @@ def test_flap_free_vibration_recurrence_matches_closed_form(scheme: int) -> None
     assert np.ptp(y) > 0.03  # it really oscillates
     c_fit = float(np.dot(y[1:-1], y[2:] + y[:-2]) / (2.0 * np.dot(y[1:-1], y[1:-1])))
     wh = ref.natural_frequency * REV / spr
-    expected = math.cos(wh) if scheme == 1 else (1.0 - wh * wh / 4.0) / (1.0 + wh * wh / 4.0)
+    expected = math.cos(wh) if scheme >= 1 else (1.0 - wh * wh / 4.0) / (1.0 + wh * wh / 4.0)
     assert abs(c_fit - expected) < 1e-9, (c_fit, expected, math.cos(wh))
 
 
 def test_bad_scheme_is_an_error_naming_it() -> None:
-    """solver.scheme outside {0, 1}: the FMU refuses it with a message naming the parameter."""
-    with RotorSim({"solver.scheme": 2}) as sim, pytest.raises(Exception) as exc:
+    """solver.scheme outside {0, 1, 2}: the FMU refuses it with a message naming the
+    parameter."""
+    with RotorSim({"solver.scheme": 3}) as sim, pytest.raises(Exception) as exc:
         sim.initialize()
     text = str(exc.value) + " ".join(getattr(exc.value, "messages", []))
     assert "solver.scheme" in text, text
@@ -87,8 +88,8 @@ def _hub5(params: dict[str, float], revs: int = 16) -> np.ndarray:
 def test_exact_scheme_meets_one_percent_at_a_third_of_the_steps() -> None:
     """mu = 0.3 (bench_precision.py's rotor): the exact scheme at 120 steps per revolution is
     within 1 % of the converged 5/rev hub loads (measured 0.69 %), the Newmark rule at 120 is
-    not (9.2 %), and the exact scheme at 120 steps is closer than the Newmark rule at 360 (the
-    default, 1.0 %)."""
+    not (9.2 %), and the exact scheme at 120 steps is closer than the Newmark rule at 360 (1.0
+    %); with the quadratic forcing (scheme 2) 90 steps are within 1 % (0.73 %)."""
     base = {"control.collective": math.radians(14.0), "flight.advanceRatio": 0.3,
             "flight.shaftAngle": math.radians(8.8)}
     ref = _hub5({**base, "solver.stepsPerRev": 2880, "solver.maxIterations": 3,
@@ -105,3 +106,5 @@ def test_exact_scheme_meets_one_percent_at_a_third_of_the_steps() -> None:
     assert e1 < 0.01, e1
     assert err(120, 0) > 0.03
     assert err(360, 0) > e1
+    e2 = err(90, 2)
+    assert e2 < 0.01, e2

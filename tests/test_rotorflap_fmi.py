@@ -48,7 +48,7 @@ FAST: dict[str, Any] = {"blade.nModes": 4, "aero.stations": 8, "solver.stepsPerR
 FLIGHT: dict[str, Any] = dict(FAST, **{"flight.advanceRatio": 0.2, "control.collective": 0.1,
                                         "actuator.input[1]": 0.02, "actuator.input[3]": -0.02})
 C81: dict[str, Any] = dict(FLIGHT, **{"aero.model": 2})  # the C81 table from resources/
-EXACT: dict[str, Any] = dict(FLIGHT, **{"solver.scheme": 1})  # exact structural propagator
+EXACT: dict[str, Any] = dict(FLIGHT, **{"solver.scheme": 2})  # exact structural propagator
 
 # fmpy vs libcosim: relative to each output's largest magnitude, plus an absolute floor for
 # outputs that are pure cancellation noise (e.g. a hub yaw moment of 1e-9 N m)

@@ -259,11 +259,12 @@ static const VarDesc VARIABLES[] = {
          "internal integration steps per revolution (fixed azimuth grid)"),
     IPAR("solver.maxIterations", VR_MAXIT, p.maxIterations, 1, LIM(1, 50),
          "fixed-point iterations on the aerodynamic forcing per step"),
-    IPAR("solver.scheme", VR_SCHEME, p.scheme, 0, LIM(0, 1),
+    IPAR("solver.scheme", VR_SCHEME, p.scheme, 0, LIM(0, 2),
          "time integration of the blade and flap DOFs: 0 Newmark average acceleration "
          "(trapezoidal); 1 the linear structure (modal mass, damping, stiffness, flap and "
          "actuator) propagated exactly over the step, the aerodynamic and inertial forcing "
-         "linear over it (docs/ROTOR.md)"),
+         "linear over it; 2 the same with the forcing quadratic through the last two grid "
+         "points (docs/ROTOR.md)"),
     IPAR("solver.outputLoads", VR_OUTLOADS, p.outputLoads, 0, LIM(0, 1),
          "air loads in the outputs (hub, gauge and hinge loads, aero.*): 0 those of each "
          "blade's last forcing evaluation in the step, which its accelerations were solved "

@@ -134,9 +134,10 @@ int rotor_check_params(const RotorParams *p, char *err, size_t errlen)
           "solver.stepsPerRev = %d: allowed range [36, 7200]", p->stepsPerRev);
     CHECK(p->maxIterations >= 1 && p->maxIterations <= 50,
           "solver.maxIterations = %d: allowed range [1, 50]", p->maxIterations);
-    CHECK(p->scheme == RF_SCHEME_NEWMARK || p->scheme == RF_SCHEME_EXACT,
-          "solver.scheme = %d: allowed values 0 (Newmark average acceleration) and 1 (exact "
-          "structural propagator, forcing linear over the step)", p->scheme);
+    CHECK(p->scheme >= RF_SCHEME_NEWMARK && p->scheme <= RF_SCHEME_EXACT2,
+          "solver.scheme = %d: allowed values 0 (Newmark average acceleration), 1 (exact "
+          "structural propagator, forcing linear over the step) and 2 (the same, forcing "
+          "quadratic)", p->scheme);
     CHECK(p->outputLoads == 0 || p->outputLoads == 1,
           "solver.outputLoads = %d: allowed values 0 (the step's last evaluation) and 1 "
           "(re-evaluated at the state reached)", p->outputLoads);
@@ -779,7 +780,7 @@ static void blade_forcing_now(const Rotor *r, const BladeState *bs, int ns, doub
  * interpolation, O(h^2) without that amplification. */
 static int build_propagator(Rotor *r, double h, int ns)
 {
-    const int n2 = 2 * ns, N = 4 * ns;
+    const int n2 = 2 * ns, N = 5 * ns;
     double Mlu[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     int piv[RF_MAX_MODES + 1];
     for (int i = 0; i < ns; i++)
@@ -792,6 +793,7 @@ static int build_propagator(Rotor *r, double h, int ns)
     for (int j = 0; j < ns; j++) {
         C[j * N + ns + j] = h;                /* z' */
         C[(n2 + j) * N + 3 * ns + j] = h;      /* v' = g */
+        C[(3 * ns + j) * N + 4 * ns + j] = 2.0 * h; /* g' = 2 k */
         for (int blk = 0; blk < 3; blk++) {  /* columns of M^-1 K, M^-1 D, M^-1 */
             for (int i = 0; i < ns; i++)
                 col[i] = blk == 0 ? r->K[i][j] : blk == 1 ? r->D[i][j] : (i == j ? 1.0 : 0.0);
@@ -806,13 +808,20 @@ static int build_propagator(Rotor *r, double h, int ns)
         }
     }
     int rc = mat_expm(N, C, E);
-    if (!rc) /* column-major, columns of 2 ns: Phi, G0 - G1 and G1 */
+    /* column-major, columns of 2 ns: Phi, G0 - G1 and G1 (linear: v0 = u0, g0 = (u1 - u0)/h),
+     * Q0, Qm, Q1 (quadratic through u(-h), u0, u1: g0 = (u1 - u(-h)) / 2h, k0 = (u1 - 2 u0 +
+     * u(-h)) / 2h^2) */
+    if (!rc)
         for (int i = 0; i < n2; i++) {
             for (int j = 0; j < n2; j++) r->expPhi[j * n2 + i] = E[i * N + j];
             for (int j = 0; j < ns; j++) {
-                const double g1 = E[i * N + 3 * ns + j] / h;
-                r->expG0[j * n2 + i] = E[i * N + n2 + j] - g1;
-                r->expG1[j * n2 + i] = g1;
+                const double ga = E[i * N + n2 + j], gb = E[i * N + 3 * ns + j];
+                const double gc = E[i * N + 4 * ns + j];
+                r->expG0[j * n2 + i] = ga - gb / h;
+                r->expG1[j * n2 + i] = gb / h;
+                r->expQ0[j * n2 + i] = ga - gc / (h * h);
+                r->expQm[j * n2 + i] = -gb / (2.0 * h) + gc / (2.0 * h * h);
+                r->expQ1[j * n2 + i] = gb / (2.0 * h) + gc / (2.0 * h * h);
             }
         }
     free(C);
@@ -822,15 +831,15 @@ static int build_propagator(Rotor *r, double h, int ns)
 /* solver.scheme = 1: the end of the exact step for the forcing u at it, (z, z') = yB + G1 u,
  * and (zdd not NULL) its accelerations z'' = M^-1 u - M^-1 [K D] (z, z') (column-major axpy
  * loops) */
-static void exact_end(const Rotor *restrict r, int ns, const double *restrict yB,
-                      const double *restrict u, double *restrict z, double *restrict zd,
-                      double *restrict zdd)
+static void exact_end(const Rotor *restrict r, const double *restrict G1, int ns,
+                      const double *restrict yB, const double *restrict u, double *restrict z,
+                      double *restrict zd, double *restrict zdd)
 {
     const int n2 = 2 * ns;
     double y[2 * (RF_MAX_MODES + 1)];
     for (int i = 0; i < n2; i++) y[i] = yB[i];
     for (int j = 0; j < ns; j++) {
-        const double *g = r->expG1 + j * n2, a = u[j];
+        const double *g = G1 + j * n2, a = u[j];
         for (int i = 0; i < n2; i++) y[i] += g[i] * a;
     }
     for (int i = 0; i < ns; i++) {
@@ -999,7 +1008,7 @@ static int build_structure(Rotor *r, const RotorParams *p, double theta0, char *
         snprintf(err, errlen, "singular structural system (check blade.nModes and flap inputs)");
         return 1;
     }
-    if (p->scheme == RF_SCHEME_EXACT && build_propagator(r, r->hNominal, ns)) {
+    if (p->scheme >= RF_SCHEME_EXACT && build_propagator(r, r->hNominal, ns)) {
         snprintf(err, errlen, "solver.scheme = 1: no exact structural propagator (singular mass "
                  "matrix or non-finite exponential; check blade.nModes and flap inputs)");
         return 1;
@@ -1071,10 +1080,11 @@ int rotor_rebuild_modes(Rotor *r, const RotorParams *p, double theta0, char *err
     free(old);
     /* the exact scheme's forcing history is not a state to project: restarted from the
      * forcing of the projected state (no extrapolation in the next step's predictor) */
-    if (!rc && p->scheme == RF_SCHEME_EXACT)
-        for (int b = 0; b < RF_NB; b++) {
+    if (!rc && p->scheme >= RF_SCHEME_EXACT)
+        for (int b = 0; b < RF_NB; b++) { /* and hPrev = 0: the next step's forcing linear */
             blade_forcing_now(r, &r->b[b], n_solve(r, p), r->b[b].u);
             memcpy(r->b[b].uPrev, r->b[b].u, sizeof r->b[b].u);
+            r->b[b].hPrev = 0.0;
         }
     r->modeRebuilds++;
     return rc;
@@ -1233,7 +1243,7 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
             if (ns > r->nm) rhs[r->nm] += p->actuatorStiffness * in->actuatorInput[b];
             lu_solve(ns, A, piv, rhs);
             for (int i = 0; i < ns; i++) bs->zdd[i] = rhs[i];
-            if (p->scheme == RF_SCHEME_EXACT) { /* the forcing these accelerations solve */
+            if (p->scheme >= RF_SCHEME_EXACT) { /* the forcing these accelerations solve */
                 blade_forcing_now(r, bs, ns, bs->u);
                 memcpy(bs->uPrev, bs->u, sizeof bs->u);
             }
@@ -1244,7 +1254,7 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
         /* solver.scheme = 1, Pitt-Peters: the Heun update's first rates from the loads at the
          * start (not the nominal thrust of the initial inflow, an O(h) error in the first step
          * that the transient would carry) */
-        if (p->scheme == RF_SCHEME_EXACT && p->inflowModel == INFLOW_PITT_PETERS && p->rho > 0.0) {
+        if (p->scheme >= RF_SCHEME_EXACT && p->inflowModel == INFLOW_PITT_PETERS && p->rho > 0.0) {
             const double R = p->radius, q = p->rho * PI * R * R * (p->omega * R) * (p->omega * R);
             r->ctFiltered = sumT / q;
             r->clFiltered = sumL / (q * R);
@@ -1314,19 +1324,29 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
      * capped as for the accelerations) and the accelerations extrapolated as above */
     double yB[2 * (RF_MAX_MODES + 1)], zE[RF_MAX_MODES + 1], zdE[RF_MAX_MODES + 1];
     double u1E[RF_MAX_MODES + 1];
+    const double *G1 = r->expG1;
+    int quad = 0;
     if (exact) {
         const int n2 = 2 * ns;
         double u1[RF_MAX_MODES + 1];
+        /* solver.scheme = 2 and the last step a full one: the forcing quadratic through
+         * u(-h), u0, u1; otherwise (and in scheme 1) linear through u0, u1 */
+        quad = p->scheme == RF_SCHEME_EXACT2 && fabs(bs->hPrev - h) <= 1e-9 * h;
+        G1 = quad ? r->expQ1 : r->expG1;
+        const double *G0 = quad ? r->expQ0 : r->expG0;
         for (int i = 0; i < n2; i++) yB[i] = 0.0;
         for (int j = 0; j < ns; j++) {
-            const double a = bs->z[j], ad = bs->zd[j], u = bs->u[j];
+            const double a = bs->z[j], ad = bs->zd[j], u = bs->u[j], um = bs->uPrev[j];
             const double *c = r->expPhi + j * n2, *cd = r->expPhi + (ns + j) * n2;
-            const double *g = r->expG0 + j * n2;
-            for (int i = 0; i < n2; i++) yB[i] += c[i] * a + cd[i] * ad + g[i] * u;
+            const double *g = G0 + j * n2, *gm = r->expQm + j * n2;
+            if (quad)
+                for (int i = 0; i < n2; i++) yB[i] += c[i] * a + cd[i] * ad + g[i] * u + gm[i] * um;
+            else
+                for (int i = 0; i < n2; i++) yB[i] += c[i] * a + cd[i] * ad + g[i] * u;
         }
         const double ratio = bs->hPrev > 0.0 ? fmin(h / bs->hPrev, 1.0) : 0.0;
         for (int i = 0; i < ns; i++) u1[i] = bs->u[i] + ratio * (bs->u[i] - bs->uPrev[i]);
-        exact_end(r, ns, yB, u1, zE, zdE, NULL); /* z'' of the trial: extrapolated (above) */
+        exact_end(r, G1, ns, yB, u1, zE, zdE, NULL); /* z'' of the trial: extrapolated (above) */
     }
     const int iterMax = p->maxIterations; /* vacuum too: the foreshortening Coriolis terms are nonlinear */
     for (int it = 0; it < iterMax; it++) {
@@ -1358,7 +1378,7 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         if (ns > nm) rhs[nm] += p->actuatorStiffness * ua + p->actuatorDamping * uad;
         if (exact) { /* rhs = u1: the end state and its accelerations */
             memcpy(u1E, rhs, sizeof(double) * (size_t)ns);
-            exact_end(r, ns, yB, u1E, zE, zdE, rhs);
+            exact_end(r, G1, ns, yB, u1E, zE, zdE, rhs);
         } else
             lu_solve(ns, Aeff, piv, rhs);
         double change = 0.0, scale = 1e-30;
@@ -1370,7 +1390,7 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         if (change <= p->iterTolerance * scale) break;
     }
     for (int i = 0; i < nz; i++) bs->zddPrev[i] = bs->zdd[i];
-    if (p->scheme == RF_SCHEME_EXACT) memcpy(bs->uPrev, bs->u, sizeof bs->u);
+    if (p->scheme >= RF_SCHEME_EXACT) memcpy(bs->uPrev, bs->u, sizeof bs->u);
     bs->hPrev = h;
     for (int i = 0; i < nz; i++) {
         bs->z[i] = zp[i] + 0.25 * h * h * zdd1[i];
@@ -1389,7 +1409,7 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         bs->zd[nm] = dPd;
         bs->zdd[nm] = dPdd;
     }
-    if (!exact && p->scheme == RF_SCHEME_EXACT) blade_forcing_now(r, bs, ns, bs->u); /* partial */
+    if (!exact && p->scheme >= RF_SCHEME_EXACT) blade_forcing_now(r, bs, ns, bs->u); /* partial */
     if (p->unsteady) { /* the indicial states advance once, with the final state of the step */
         BladeAeroSums fin;
         blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &fin, &r->airLoads[b], h, r->ua[b]);
@@ -1471,7 +1491,7 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         InflowState inflowStart;
         const int heun = rotor_inflow_predict(r, p, in, h, &inflowStart);
         /* the exact propagator is built for the nominal step; a partial step is Newmark's */
-        const int exact = p->scheme == RF_SCHEME_EXACT && A == r->Aeff;
+        const int exact = p->scheme >= RF_SCHEME_EXACT && A == r->Aeff;
         for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, exact, &sums[b]);
         for (int b = 0; b < RF_NB; b++) {
             if (sums[b].clamped && r->stepClamps == 0) {

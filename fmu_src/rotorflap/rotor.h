@@ -30,8 +30,10 @@
 
 typedef enum { FLAP_COUPLED = 1, FLAP_PRESCRIBED = 2, FLAP_HIL = 3 } FlapModel;
 /* solver.scheme: 0 Newmark average acceleration (trapezoidal) for the whole equation; 1 the
- * linear structure (M, D, K) propagated exactly, the forcing linear over the step */
-typedef enum { RF_SCHEME_NEWMARK = 0, RF_SCHEME_EXACT = 1 } RfScheme;
+ * linear structure (M, D, K) propagated exactly, the forcing linear over the step; 2 the same
+ * with the forcing quadratic through its values at the step's end and the last two grid
+ * points */
+typedef enum { RF_SCHEME_NEWMARK = 0, RF_SCHEME_EXACT = 1, RF_SCHEME_EXACT2 = 2 } RfScheme;
 
 typedef struct {
     /* rotor */
@@ -202,6 +204,10 @@ typedef struct {
     double expG1[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     double expMinv[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     double expMKD[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    /* solver.scheme = 2: y1 = Phi y0 + Q0 u0 + Qm u(-h) + Q1 u1 (column-major, 2 ns x ns) */
+    double expQ0[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expQm[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expQ1[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     /* unsteady aerodynamics (aero.unsteady >= 1): constants with the static fit of the section
      * table, the sections without and with the flap */
     UaParams uaParams;

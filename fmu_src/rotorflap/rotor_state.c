@@ -101,11 +101,12 @@ int rotor_check_state(const Rotor *r, const RotorParams *p, char *err, size_t er
         FAIL("%d DOFs per blade, expected %d (modes + flap)", r->nz, nm + (p->flapEnabled ? 1 : 0));
     const int ns = (p->flapEnabled && p->flapModel == FLAP_COUPLED) ? r->nz : r->nm;
     if (check_pivots(r->piv, ns, "effective matrix", err, errlen)) return 1;
-    if (p->scheme == RF_SCHEME_EXACT) { /* solver.scheme = 1: the propagator and M's factors */
+    if (p->scheme >= RF_SCHEME_EXACT) { /* solver.scheme = 1, 2: the propagators */
         for (int k = 0; k < 4 * ns * ns; k++)
             if (!isfinite(r->expPhi[k]) ||
                 (k < 2 * ns * ns && (!isfinite(r->expG0[k]) || !isfinite(r->expG1[k]) ||
-                                     !isfinite(r->expMKD[k]))) ||
+                                     !isfinite(r->expMKD[k]) || !isfinite(r->expQ0[k]) ||
+                                     !isfinite(r->expQm[k]) || !isfinite(r->expQ1[k]))) ||
                 (k < ns * ns && !isfinite(r->expMinv[k])))
                 FAIL("solver.scheme = 1: structural propagator not finite");
     }

@@ -16,7 +16,7 @@
 int rotor_inflow_predict(Rotor *r, const RotorParams *p, const RotorInputs *in, double h,
                          InflowState *start)
 {
-    if (p->scheme != RF_SCHEME_EXACT || p->inflowModel != INFLOW_PITT_PETERS || p->rho <= 0.0)
+    if (p->scheme < RF_SCHEME_EXACT || p->inflowModel != INFLOW_PITT_PETERS || p->rho <= 0.0)
         return 0;
     *start = r->inflow;
     InflowState rate;
