@@ -12,7 +12,8 @@ step.  The 5/rev complex amplitude of each hub load (F_x, F_y, F_z, M_x, M_y in 
 is the Fourier integral over that revolution by the trapezoidal rule (both ends: second order
 also for the non-periodic part, see harmonic5); the error of a setting is |X5 - X5_ref| / |X5_ref| against the
 reference at the same station count: 2880 steps per revolution, solver.scheme = 1,
-solver.maxIterations = 3, solver.tolerance = 1e-10.  The same run with solver.scheme = 0
+solver.maxIterations = 3, solver.tolerance = 1e-10 (the reference is the same whichever the
+default scheme).  The same run with solver.scheme = 0
 (Newmark) is printed as the reference's own uncertainty (the two schemes' converged answers
 agree to about 1e-4; the 720-step Newmark run used before issue 10 item 1 is itself 2.5e-3
 off).  The periodicity floor is the same measure between the last two revolutions of the
@@ -98,16 +99,20 @@ def settings() -> list[tuple[str, dict]]:
     """(label: scheme | steps/rev | iterations | stations, parameters)"""
     rows = []
     for spr in (90, 120, 180, 360, 720):
-        rows.append((f"0 | {spr} | 1 | 20", {"solver.stepsPerRev": spr}))
-    rows.append(("0 | 360 | 2 | 20", {"solver.stepsPerRev": 360, "solver.maxIterations": 2}))
+        rows.append((f"0 | {spr} | 1 | 20", {"solver.stepsPerRev": spr, "solver.scheme": 0}))
+    rows.append(("0 | 360 | 2 | 20", {"solver.stepsPerRev": 360, "solver.maxIterations": 2,
+                                     "solver.scheme": 0}))
     for st in (10, 40):
-        rows.append((f"0 | 360 | 1 | {st}", {"solver.stepsPerRev": 360, "aero.stations": st}))
-    for spr in (72, 90, 120, 144, 180, 240, 360):
+        rows.append((f"0 | 360 | 1 | {st}", {"solver.stepsPerRev": 360, "aero.stations": st,
+                                             "solver.scheme": 0}))
+    for spr in (90, 120, 180, 360):
         rows.append((f"1 | {spr} | 1 | 20", {"solver.stepsPerRev": spr, "solver.scheme": 1}))
-    rows.append(("1 | 90 | 2 | 20", {"solver.stepsPerRev": 90, "solver.scheme": 1,
+    for spr in (72, 90, 120, 180, 360):
+        rows.append((f"2 | {spr} | 1 | 20", {"solver.stepsPerRev": spr, "solver.scheme": 2}))
+    rows.append(("2 | 72 | 2 | 20", {"solver.stepsPerRev": 72, "solver.scheme": 2,
                                      "solver.maxIterations": 2}))
-    rows.append(("1 | 120 | 1 | 10", {"solver.stepsPerRev": 120, "solver.scheme": 1,
-                                      "aero.stations": 10}))
+    rows.append(("2 | 90 | 1 | 10", {"solver.stepsPerRev": 90, "solver.scheme": 2,
+                                     "aero.stations": 10}))
     return rows
 
 
@@ -132,10 +137,11 @@ def main(argv: list[str] | None = None) -> int:
          f"`python benchmarks/bench_precision.py --revs {a.revs} --repeats {a.repeats}{cg}`. "
          "Error: |X5 - X5_ref| / |X5_ref| of the complex 5/rev amplitude; reference 2880 "
          "steps/rev, solver.scheme = 1, 3 iterations, tolerance 1e-10, same stations. Scheme "
-         "0: Newmark average acceleration (the default); 1: the exact structural propagator "
-         "(docs/ROTOR.md, Time integration). Default: scheme 0, 360 steps, 1 iteration (one "
-         "forcing evaluation per step), 20 stations. M instr / rev: callgrind instructions "
-         "per revolution (deterministic); ms per rev: wall, noisy."),
+         "0: Newmark average acceleration (the default before issue 10 item 1); 1: the exact "
+         "structural propagator, forcing linear over the step; 2: the same, forcing quadratic "
+         "(docs/ROTOR.md, The exact structural propagator). Default: scheme 2, 360 steps, 1 "
+         "iteration (one forcing evaluation per step), 20 stations. M instr / rev: callgrind "
+         "instructions per revolution (deterministic); ms per rev: wall, noisy."),
     ]
     for mu in a.mu:
         base = flight(mu)

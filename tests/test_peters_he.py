@@ -491,7 +491,7 @@ def _hub5(steps_per_rev: int) -> np.ndarray:
     harmonics of M_x, M_y, F_z over one revolution sampled 180 times (exact for 5/rev)."""
     p = {"trim.mode": 1, "trim.targetCTsigma": 0.075, "inflow.model": 4,
          "flight.advanceRatio": 0.3, "flight.shaftAngle": math.radians(8.8),
-         "solver.stepsPerRev": steps_per_rev}
+         "solver.stepsPerRev": steps_per_rev, "solver.scheme": 0}  # the Newmark rule's order
     names = ("hub.moment[1]", "hub.moment[2]", "hub.force[3]")
     with RotorSim(p) as sim:
         sim.initialize()

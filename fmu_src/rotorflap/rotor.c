@@ -86,7 +86,7 @@ void rotor_default_params(RotorParams *p)
     p->maxIterations = 1;
     p->iterTolerance = 1e-6;
     p->outputLoads = 0;
-    p->scheme = RF_SCHEME_NEWMARK;
+    p->scheme = RF_SCHEME_EXACT2;
     p->nGauges = 0;
     rotor_ua_default_params(p);
 }
@@ -1490,8 +1490,11 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         rotor_ph_predict(r, p, in, h, p->omega * (t1 - r->t0)); /* Peters-He: lamDist at t1 */
         InflowState inflowStart;
         const int heun = rotor_inflow_predict(r, p, in, h, &inflowStart);
-        /* the exact propagator is built for the nominal step; a partial step is Newmark's */
-        const int exact = p->scheme >= RF_SCHEME_EXACT && A == r->Aeff;
+        /* the exact propagator is built for the nominal step; a partial step is Newmark's.  A
+         * grid step's length differs from hN by the round-off of the times it is computed from
+         * (about 1 ulp of t: above 1e-12 hN once t > 2 s), so the test is 1e-9 hN, not the
+         * 1e-12 hN of the Newmark factorization */
+        const int exact = p->scheme >= RF_SCHEME_EXACT && fabs(h - hN) <= 1e-9 * hN;
         for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, exact, &sums[b]);
         for (int b = 0; b < RF_NB; b++) {
             if (sums[b].clamped && r->stepClamps == 0) {
