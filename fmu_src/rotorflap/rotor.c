@@ -10,9 +10,10 @@
  * the Newmark average-acceleration rule (trapezoidal: unconditionally
  * stable, conserves the quadratic energy of the linear in-vacuo system to
  * round-off) on a grid fixed in azimuth, with a fixed-point iteration on
- * the state-dependent aerodynamic forcing; or (solver.scheme = 1) with the
+ * the state-dependent aerodynamic forcing (solver.scheme = 0); or with the
  * linear part propagated exactly (matrix exponential) and the forcing linear
- * over the step (docs/ROTOR.md, "The exact structural propagator").
+ * (solver.scheme = 1) or quadratic (2, the default) over the step (docs/ROTOR.md,
+ * "The exact structural propagator").
  */
 #include "rotor.h"
 #include "eigen.h"
