@@ -1479,7 +1479,12 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         const int *piv = r->piv;
         double Atmp[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
         int pivTmp[RF_MAX_MODES + 1];
-        if (fabs(h - hN) > 1e-12 * hN) {
+        /* the exact propagator is built for the nominal step; a partial step is Newmark's.  A
+         * grid step's length differs from hN by the round-off of the times it is computed from
+         * (about 1 ulp of t: above 1e-12 hN once t > 2 s), so the test is 1e-9 hN, not the
+         * 1e-12 hN of the Newmark factorization */
+        const int exact = p->scheme >= RF_SCHEME_EXACT && fabs(h - hN) <= 1e-9 * hN;
+        if (!exact && fabs(h - hN) > 1e-12 * hN) {
             if (build_effective(r, h, Atmp, pivTmp, ns)) {
                 snprintf(err, errlen, "singular effective matrix at step %g s", h);
                 return 1;
@@ -1491,11 +1496,6 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         rotor_ph_predict(r, p, in, h, p->omega * (t1 - r->t0)); /* Peters-He: lamDist at t1 */
         InflowState inflowStart;
         const int heun = rotor_inflow_predict(r, p, in, h, &inflowStart);
-        /* the exact propagator is built for the nominal step; a partial step is Newmark's.  A
-         * grid step's length differs from hN by the round-off of the times it is computed from
-         * (about 1 ulp of t: above 1e-12 hN once t > 2 s), so the test is 1e-9 hN, not the
-         * 1e-12 hN of the Newmark factorization */
-        const int exact = p->scheme >= RF_SCHEME_EXACT && fabs(h - hN) <= 1e-9 * hN;
         for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, exact, &sums[b]);
         for (int b = 0; b < RF_NB; b++) {
             if (sums[b].clamped && r->stepClamps == 0) {
