@@ -10,7 +10,10 @@
  * the Newmark average-acceleration rule (trapezoidal: unconditionally
  * stable, conserves the quadratic energy of the linear in-vacuo system to
  * round-off) on a grid fixed in azimuth, with a fixed-point iteration on
- * the state-dependent aerodynamic forcing.
+ * the state-dependent aerodynamic forcing (solver.scheme = 0); or with the
+ * linear part propagated exactly (matrix exponential) and the forcing linear
+ * (solver.scheme = 1) or quadratic (2, the default) over the step (docs/ROTOR.md,
+ * "The exact structural propagator").
  */
 #include "rotor.h"
 #include "eigen.h"
@@ -84,6 +87,7 @@ void rotor_default_params(RotorParams *p)
     p->maxIterations = 1;
     p->iterTolerance = 1e-6;
     p->outputLoads = 0;
+    p->scheme = RF_SCHEME_EXACT2;
     p->nGauges = 0;
     rotor_ua_default_params(p);
 }
@@ -131,6 +135,10 @@ int rotor_check_params(const RotorParams *p, char *err, size_t errlen)
           "solver.stepsPerRev = %d: allowed range [36, 7200]", p->stepsPerRev);
     CHECK(p->maxIterations >= 1 && p->maxIterations <= 50,
           "solver.maxIterations = %d: allowed range [1, 50]", p->maxIterations);
+    CHECK(p->scheme >= RF_SCHEME_NEWMARK && p->scheme <= RF_SCHEME_EXACT2,
+          "solver.scheme = %d: allowed values 0 (Newmark average acceleration), 1 (exact "
+          "structural propagator, forcing linear over the step) and 2 (the same, forcing "
+          "quadratic)", p->scheme);
     CHECK(p->outputLoads == 0 || p->outputLoads == 1,
           "solver.outputLoads = %d: allowed values 0 (the step's last evaluation) and 1 "
           "(re-evaluated at the state reached)", p->outputLoads);
@@ -752,6 +760,106 @@ static int build_effective(Rotor *r, double h, double *A, int *piv, int n)
     return lu_factor(n, A, piv);
 }
 
+/* the forcing of the ns solved DOFs in the blade's current state, M z'' + D z' + K z (what
+ * its accelerations were solved with) */
+static void blade_forcing_now(const Rotor *r, const BladeState *bs, int ns, double *u)
+{
+    for (int i = 0; i < ns; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < ns; j++)
+            acc += r->M[i][j] * bs->zdd[j] + r->D[i][j] * bs->zd[j] + r->K[i][j] * bs->z[j];
+        u[i] = acc;
+    }
+}
+
+/* solver.scheme = 1: the exact propagator of M z'' + D z' + K z = u(t) over a step h with u
+ * linear over it (first-order hold), from the exponential of the augmented matrix
+ *     C = [[0, I, 0, 0], [-M^-1 K, -M^-1 D, M^-1, 0], [0, 0, 0, I], [0, 0, 0, 0]]
+ * for (z, z', v, g), v' = g, g' = 0 (Van Loan): exp(C h) = [[Phi, Ga, Gb], [0, I, h I], [0, 0, I]],
+ * so y1 = Phi y0 + Ga u0 + Gb (u1 - u0) / h.  The linear structure then has no phase or
+ * amplitude error at any frequency (the Newmark rule shifts a mode at w by (w h)^2 / 12, which
+ * the near-resonant blade modes amplify in the N/rev hub loads); what is left is the forcing's
+ * interpolation, O(h^2) without that amplification. */
+static int build_propagator(Rotor *r, double h, int ns)
+{
+    const int n2 = 2 * ns, N = 5 * ns;
+    double Mlu[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    int piv[RF_MAX_MODES + 1];
+    for (int i = 0; i < ns; i++)
+        for (int j = 0; j < ns; j++) Mlu[i * ns + j] = r->M[i][j];
+    if (lu_factor(ns, Mlu, piv)) return 1;
+    double *C = calloc((size_t)2 * N * N, sizeof *C);
+    if (!C) return 1;
+    double *E = C + (size_t)N * N;
+    double col[RF_MAX_MODES + 1];
+    for (int j = 0; j < ns; j++) {
+        C[j * N + ns + j] = h;                /* z' */
+        C[(n2 + j) * N + 3 * ns + j] = h;      /* v' = g */
+        C[(3 * ns + j) * N + 4 * ns + j] = 2.0 * h; /* g' = 2 k */
+        for (int blk = 0; blk < 3; blk++) {  /* columns of M^-1 K, M^-1 D, M^-1 */
+            for (int i = 0; i < ns; i++)
+                col[i] = blk == 0 ? r->K[i][j] : blk == 1 ? r->D[i][j] : (i == j ? 1.0 : 0.0);
+            lu_solve(ns, Mlu, piv, col);
+            const double sg = blk == 2 ? h : -h;
+            for (int i = 0; i < ns; i++) {
+                C[(ns + i) * N + blk * ns + j] = sg * col[i];
+                /* column-major: column j of M^-1 [K D] and of M^-1 */
+                if (blk < 2) r->expMKD[(blk * ns + j) * ns + i] = col[i];
+                else r->expMinv[j * ns + i] = col[i];
+            }
+        }
+    }
+    int rc = mat_expm(N, C, E);
+    /* column-major, columns of 2 ns: Phi, G0 - G1 and G1 (linear: v0 = u0, g0 = (u1 - u0)/h),
+     * Q0, Qm, Q1 (quadratic through u(-h), u0, u1: g0 = (u1 - u(-h)) / 2h, k0 = (u1 - 2 u0 +
+     * u(-h)) / 2h^2) */
+    if (!rc)
+        for (int i = 0; i < n2; i++) {
+            for (int j = 0; j < n2; j++) r->expPhi[j * n2 + i] = E[i * N + j];
+            for (int j = 0; j < ns; j++) {
+                const double ga = E[i * N + n2 + j], gb = E[i * N + 3 * ns + j];
+                const double gc = E[i * N + 4 * ns + j];
+                r->expG0[j * n2 + i] = ga - gb / h;
+                r->expG1[j * n2 + i] = gb / h;
+                r->expQ0[j * n2 + i] = ga - gc / (h * h);
+                r->expQm[j * n2 + i] = -gb / (2.0 * h) + gc / (2.0 * h * h);
+                r->expQ1[j * n2 + i] = gb / (2.0 * h) + gc / (2.0 * h * h);
+            }
+        }
+    free(C);
+    return rc;
+}
+
+/* solver.scheme = 1: the end of the exact step for the forcing u at it, (z, z') = yB + G1 u,
+ * and (zdd not NULL) its accelerations z'' = M^-1 u - M^-1 [K D] (z, z') (column-major axpy
+ * loops) */
+static void exact_end(const Rotor *restrict r, const double *restrict G1, int ns,
+                      const double *restrict yB, const double *restrict u, double *restrict z,
+                      double *restrict zd, double *restrict zdd)
+{
+    const int n2 = 2 * ns;
+    double y[2 * (RF_MAX_MODES + 1)];
+    for (int i = 0; i < n2; i++) y[i] = yB[i];
+    for (int j = 0; j < ns; j++) {
+        const double *g = G1 + j * n2, a = u[j];
+        for (int i = 0; i < n2; i++) y[i] += g[i] * a;
+    }
+    for (int i = 0; i < ns; i++) {
+        z[i] = y[i];
+        zd[i] = y[ns + i];
+    }
+    if (!zdd) return;
+    for (int i = 0; i < ns; i++) zdd[i] = 0.0;
+    for (int j = 0; j < ns; j++) {
+        const double *m = r->expMinv + j * ns, a = u[j];
+        for (int i = 0; i < ns; i++) zdd[i] += m[i] * a;
+    }
+    for (int j = 0; j < n2; j++) {
+        const double *m = r->expMKD + j * ns, a = y[j];
+        for (int i = 0; i < ns; i++) zdd[i] -= m[i] * a;
+    }
+}
+
 /* number of DOFs integrated (the flap DOF only in the coupled model) */
 static int n_solve(const Rotor *r, const RotorParams *p)
 {
@@ -902,6 +1010,11 @@ static int build_structure(Rotor *r, const RotorParams *p, double theta0, char *
         snprintf(err, errlen, "singular structural system (check blade.nModes and flap inputs)");
         return 1;
     }
+    if (p->scheme >= RF_SCHEME_EXACT && build_propagator(r, r->hNominal, ns)) {
+        snprintf(err, errlen, "solver.scheme = 1: no exact structural propagator (singular mass "
+                 "matrix or non-finite exponential; check blade.nModes and flap inputs)");
+        return 1;
+    }
 
     return 0;
 }
@@ -967,6 +1080,14 @@ int rotor_rebuild_modes(Rotor *r, const RotorParams *p, double theta0, char *err
         }
     }
     free(old);
+    /* the exact scheme's forcing history is not a state to project: restarted from the
+     * forcing of the projected state (no extrapolation in the next step's predictor) */
+    if (!rc && p->scheme >= RF_SCHEME_EXACT)
+        for (int b = 0; b < RF_NB; b++) { /* and hPrev = 0: the next step's forcing linear */
+            blade_forcing_now(r, &r->b[b], n_solve(r, p), r->b[b].u);
+            memcpy(r->b[b].uPrev, r->b[b].u, sizeof r->b[b].u);
+            r->b[b].hPrev = 0.0;
+        }
     r->modeRebuilds++;
     return rc;
 }
@@ -1105,6 +1226,7 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
             snprintf(err, errlen, "singular mass matrix (flap.inertia too small?)");
             return 1;
         }
+        double sumT = 0.0, sumL = 0.0, sumM = 0.0; /* the rotor's air loads at the start */
         for (int b = 0; b < RF_NB; b++) {
             BladeState *bs = &r->b[b];
             double f[RF_MAX_MODES + 1], rhs[RF_MAX_MODES + 1];
@@ -1123,6 +1245,22 @@ int rotor_init(Rotor *r, const RotorParams *p, const RotorInputs *in, double sta
             if (ns > r->nm) rhs[r->nm] += p->actuatorStiffness * in->actuatorInput[b];
             lu_solve(ns, A, piv, rhs);
             for (int i = 0; i < ns; i++) bs->zdd[i] = rhs[i];
+            if (p->scheme >= RF_SCHEME_EXACT) { /* the forcing these accelerations solve */
+                blade_forcing_now(r, bs, ns, bs->u);
+                memcpy(bs->uPrev, bs->u, sizeof bs->u);
+            }
+            sumT += sums.thrust;
+            sumL += sums.rollM;
+            sumM += sums.pitchM;
+        }
+        /* solver.scheme = 1, Pitt-Peters: the Heun update's first rates from the loads at the
+         * start (not the nominal thrust of the initial inflow, an O(h) error in the first step
+         * that the transient would carry) */
+        if (p->scheme >= RF_SCHEME_EXACT && p->inflowModel == INFLOW_PITT_PETERS && p->rho > 0.0) {
+            const double R = p->radius, q = p->rho * PI * R * R * (p->omega * R) * (p->omega * R);
+            r->ctFiltered = sumT / q;
+            r->clFiltered = sumL / (q * R);
+            r->cmFiltered = sumM / (q * R);
         }
     }
     r->revIndex = 0;
@@ -1146,7 +1284,8 @@ typedef struct {
 } StepSums;
 
 static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, int b, double t1,
-                         double h, const double *Aeff, const int *piv, BladeAeroSums *sumsOut)
+                         double h, const double *Aeff, const int *piv, int exact,
+                         BladeAeroSums *sumsOut)
 {
     const int nm = r->nm, nz = r->nz;
     const int ns = n_solve(r, p);
@@ -1181,12 +1320,47 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
     if (nz > nm && ns == nm) {
         zdd1[nm] = dPdd;
     }
+    /* solver.scheme = 1: the free part of the exact step, yB = Phi y0 + (G0 - G1) u0, with u0
+     * the forcing the accelerations at t0 were solved with (BladeState.u); the first trial is
+     * the exact step with the forcing extrapolated linearly from the last two steps (ratio
+     * capped as for the accelerations) and the accelerations extrapolated as above */
+    double yB[2 * (RF_MAX_MODES + 1)], zE[RF_MAX_MODES + 1], zdE[RF_MAX_MODES + 1];
+    double u1E[RF_MAX_MODES + 1];
+    const double *G1 = r->expG1;
+    int quad = 0;
+    if (exact) {
+        const int n2 = 2 * ns;
+        double u1[RF_MAX_MODES + 1];
+        /* solver.scheme = 2 and the last step a full one: the forcing quadratic through
+         * u(-h), u0, u1; otherwise (and in scheme 1) linear through u0, u1 */
+        quad = p->scheme == RF_SCHEME_EXACT2 && fabs(bs->hPrev - h) <= 1e-9 * h;
+        G1 = quad ? r->expQ1 : r->expG1;
+        const double *G0 = quad ? r->expQ0 : r->expG0;
+        for (int i = 0; i < n2; i++) yB[i] = 0.0;
+        for (int j = 0; j < ns; j++) {
+            const double a = bs->z[j], ad = bs->zd[j], u = bs->u[j], um = bs->uPrev[j];
+            const double *c = r->expPhi + j * n2, *cd = r->expPhi + (ns + j) * n2;
+            const double *g = G0 + j * n2, *gm = r->expQm + j * n2;
+            if (quad)
+                for (int i = 0; i < n2; i++) yB[i] += c[i] * a + cd[i] * ad + g[i] * u + gm[i] * um;
+            else
+                for (int i = 0; i < n2; i++) yB[i] += c[i] * a + cd[i] * ad + g[i] * u;
+        }
+        const double ratio = bs->hPrev > 0.0 ? fmin(h / bs->hPrev, 1.0) : 0.0;
+        for (int i = 0; i < ns; i++) u1[i] = bs->u[i] + ratio * (bs->u[i] - bs->uPrev[i]);
+        exact_end(r, G1, ns, yB, u1, zE, zdE, NULL); /* z'' of the trial: extrapolated (above) */
+    }
     const int iterMax = p->maxIterations; /* vacuum too: the foreshortening Coriolis terms are nonlinear */
     for (int it = 0; it < iterMax; it++) {
         for (int i = 0; i < nz; i++) {
             z1[i] = zp[i] + 0.25 * h * h * zdd1[i];
             zd1[i] = zdp[i] + 0.5 * h * zdd1[i];
         }
+        if (exact) /* the trial: the predicted or the last exact step's end state */
+            for (int i = 0; i < ns; i++) {
+                z1[i] = zE[i];
+                zd1[i] = zdE[i];
+            }
         if (nz > nm && ns == nm) {
             z1[nm] = dP;
             zd1[nm] = dPd;
@@ -1196,14 +1370,19 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         blade_forcing(r, p, in, b, psi, z1, zd1, zdd1, f, &sums, &r->airLoads[b], h, NULL);
         for (int i = 0; i < ns; i++) {
             double acc = r->F0[i] + f[i];
-            for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdp[j] + r->K[i][j] * zp[j];
+            if (!exact)
+                for (int j = 0; j < ns; j++) acc -= r->D[i][j] * zdp[j] + r->K[i][j] * zp[j];
             /* prescribed flap: its motion forces the blade rows */
             if (nz > nm && ns == nm)
                 acc -= r->M[i][nm] * dPdd + r->D[i][nm] * dPd + r->K[i][nm] * dP;
             rhs[i] = acc;
         }
         if (ns > nm) rhs[nm] += p->actuatorStiffness * ua + p->actuatorDamping * uad;
-        lu_solve(ns, Aeff, piv, rhs);
+        if (exact) { /* rhs = u1: the end state and its accelerations */
+            memcpy(u1E, rhs, sizeof(double) * (size_t)ns);
+            exact_end(r, G1, ns, yB, u1E, zE, zdE, rhs);
+        } else
+            lu_solve(ns, Aeff, piv, rhs);
         double change = 0.0, scale = 1e-30;
         for (int i = 0; i < ns; i++) {
             change = fmax(change, fabs(rhs[i] - zdd1[i]));
@@ -1213,17 +1392,26 @@ static int blade_advance(Rotor *r, const RotorParams *p, const RotorInputs *in, 
         if (change <= p->iterTolerance * scale) break;
     }
     for (int i = 0; i < nz; i++) bs->zddPrev[i] = bs->zdd[i];
+    if (p->scheme >= RF_SCHEME_EXACT) memcpy(bs->uPrev, bs->u, sizeof bs->u);
     bs->hPrev = h;
     for (int i = 0; i < nz; i++) {
         bs->z[i] = zp[i] + 0.25 * h * h * zdd1[i];
         bs->zd[i] = zdp[i] + 0.5 * h * zdd1[i];
         bs->zdd[i] = zdd1[i];
     }
+    if (exact) {
+        for (int i = 0; i < ns; i++) {
+            bs->z[i] = zE[i];
+            bs->zd[i] = zdE[i];
+        }
+        memcpy(bs->u, u1E, sizeof(double) * (size_t)ns);
+    }
     if (nz > nm && ns == nm) {
         bs->z[nm] = dP;
         bs->zd[nm] = dPd;
         bs->zdd[nm] = dPdd;
     }
+    if (!exact && p->scheme >= RF_SCHEME_EXACT) blade_forcing_now(r, bs, ns, bs->u); /* partial */
     if (p->unsteady) { /* the indicial states advance once, with the final state of the step */
         BladeAeroSums fin;
         blade_forcing(r, p, in, b, psi, bs->z, bs->zd, bs->zdd, f, &fin, &r->airLoads[b], h, r->ua[b]);
@@ -1292,7 +1480,12 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         const int *piv = r->piv;
         double Atmp[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
         int pivTmp[RF_MAX_MODES + 1];
-        if (fabs(h - hN) > 1e-12 * hN) {
+        /* the exact propagator is built for the nominal step; a partial step is Newmark's.  A
+         * grid step's length differs from hN by the round-off of the times it is computed from
+         * (about 1 ulp of t: above 1e-12 hN once t > 2 s), so the test is 1e-9 hN, not the
+         * 1e-12 hN of the Newmark factorization */
+        const int exact = p->scheme >= RF_SCHEME_EXACT && fabs(h - hN) <= 1e-9 * hN;
+        if (!exact && fabs(h - hN) > 1e-12 * hN) {
             if (build_effective(r, h, Atmp, pivTmp, ns)) {
                 snprintf(err, errlen, "singular effective matrix at step %g s", h);
                 return 1;
@@ -1302,7 +1495,9 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
         }
         BladeAeroSums sums[RF_NB];
         rotor_ph_predict(r, p, in, h, p->omega * (t1 - r->t0)); /* Peters-He: lamDist at t1 */
-        for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, &sums[b]);
+        InflowState inflowStart;
+        const int heun = rotor_inflow_predict(r, p, in, h, &inflowStart);
+        for (int b = 0; b < RF_NB; b++) blade_advance(r, p, in, b, t1, h, A, piv, exact, &sums[b]);
         for (int b = 0; b < RF_NB; b++) {
             if (sums[b].clamped && r->stepClamps == 0) {
                 r->clampBlade = b + 1;
@@ -1314,7 +1509,8 @@ int rotor_step(Rotor *r, const RotorParams *p, const RotorInputs *in, double tEn
             r->stepClamps += sums[b].clamped;
             r->clampCount += sums[b].clamped;
         }
-        if (rotor_inflow_update(r, p, in, sums, h, p->omega * (t1 - r->t0), err, errlen))
+        if (rotor_inflow_update(r, p, in, sums, h, p->omega * (t1 - r->t0),
+                                heun ? &inflowStart : NULL, err, errlen))
             return 1;
         rotor_revolution_bookkeeping(r, p, in, sums, p->omega * (t1 - r->t0), h);
         if (r->rebuildPending) {

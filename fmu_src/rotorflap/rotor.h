@@ -29,6 +29,11 @@
 #define RF_UA_POINTS (RF_AERO_POINTS + RF_FLAP_POINTS)
 
 typedef enum { FLAP_COUPLED = 1, FLAP_PRESCRIBED = 2, FLAP_HIL = 3 } FlapModel;
+/* solver.scheme: 0 Newmark average acceleration (trapezoidal) for the whole equation; 1 the
+ * linear structure (M, D, K) propagated exactly, the forcing linear over the step; 2 the same
+ * with the forcing quadratic through its values at the step's end and the last two grid
+ * points */
+typedef enum { RF_SCHEME_NEWMARK = 0, RF_SCHEME_EXACT = 1, RF_SCHEME_EXACT2 = 2 } RfScheme;
 
 typedef struct {
     /* rotor */
@@ -80,6 +85,7 @@ typedef struct {
     int stepsPerRev;
     int maxIterations;
     double iterTolerance;
+    int scheme;              /* time integration of the blade DOFs (RF_SCHEME_*) */
     int outputLoads;         /* air loads in the outputs: 0 those of the step's last evaluation
                                 (Rotor.airLoads), 1 re-evaluated at the state reached */
     /* free-response initial perturbations (added to the static equilibrium) */
@@ -146,6 +152,9 @@ typedef struct {
     double z[RF_MAX_MODES + 1], zd[RF_MAX_MODES + 1], zdd[RF_MAX_MODES + 1];
     double zddPrev[RF_MAX_MODES + 1]; /* accelerations one step back (predictor) */
     double hPrev;                     /* that step's length; 0 before the first step */
+    double u[RF_MAX_MODES + 1];       /* solver.scheme = 1: the forcing M z'' + D z' + K z of the
+                                         solved DOFs that z'' was solved with */
+    double uPrev[RF_MAX_MODES + 1];   /* and one step back (predictor) */
 } BladeState;
 
 typedef struct {
@@ -185,6 +194,20 @@ typedef struct {
     double hNominal;
     double Aeff[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     int piv[RF_MAX_MODES + 1];
+    /* solver.scheme = 1 (RF_SCHEME_EXACT): the exact propagator of the linear structure over
+     * the nominal step, y1 = Phi y0 + G0 u0 + G1 (u1 - u0) for y = (z, z') of the ns solved DOFs
+     * and the forcing u linear over the step, all column-major: expPhi (2 ns x 2 ns), expG0 =
+     * G0 - G1 and expG1 (2 ns x ns); the accelerations at the step's end, z'' = M^-1 u -
+     * M^-1 [K D] y: expMinv (ns x ns), expMKD (ns x 2 ns) */
+    double expPhi[4 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expG0[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expG1[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expMinv[(RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expMKD[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    /* solver.scheme = 2: y1 = Phi y0 + Q0 u0 + Qm u(-h) + Q1 u1 (column-major, 2 ns x ns) */
+    double expQ0[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expQm[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
+    double expQ1[2 * (RF_MAX_MODES + 1) * (RF_MAX_MODES + 1)];
     /* unsteady aerodynamics (aero.unsteady >= 1): constants with the static fit of the section
      * table, the sections without and with the flap */
     UaParams uaParams;
