@@ -263,7 +263,7 @@ static const VarDesc VARIABLES[] = {
          "internal integration steps per revolution (fixed azimuth grid)"),
     IPAR("solver.maxIterations", VR_MAXIT, p.maxIterations, 1, LIM(1, 50),
          "fixed-point iterations on the aerodynamic forcing per step"),
-    IPAR("solver.scheme", VR_SCHEME, p.scheme, 2, LIM(0, 2),
+    IPAR("solver.scheme", VR_SCHEME, p.scheme, 1, LIM(0, 2),
          "time integration of the blade and flap DOFs: 0 Newmark average acceleration "
          "(trapezoidal); 1 the linear structure (modal mass, damping, stiffness, flap and "
          "actuator) propagated exactly over the step, the aerodynamic and inertial forcing "

@@ -12,7 +12,7 @@
  * round-off) on a grid fixed in azimuth, with a fixed-point iteration on
  * the state-dependent aerodynamic forcing (solver.scheme = 0); or with the
  * linear part propagated exactly (matrix exponential) and the forcing linear
- * (solver.scheme = 1) or quadratic (2, the default) over the step (docs/ROTOR.md,
+ * (solver.scheme = 1, the default) or quadratic (2) over the step (docs/ROTOR.md,
  * "The exact structural propagator").
  */
 #include "rotor.h"
@@ -87,7 +87,7 @@ void rotor_default_params(RotorParams *p)
     p->maxIterations = 1;
     p->iterTolerance = 1e-6;
     p->outputLoads = 0;
-    p->scheme = RF_SCHEME_EXACT2;
+    p->scheme = RF_SCHEME_EXACT;
     p->nGauges = 0;
     rotor_ua_default_params(p);
 }
