@@ -292,8 +292,55 @@ def generate_c_header() -> str:
         lines.append(f"    const double {sym} = {sp.ccode(e)};")
     for (lhs, _), e in zip(entries, reduced, strict=True):
         lines.append(f"    {lhs} = {sp.ccode(e)};")
-    lines += ["}", "", "#endif", ""]
+    lines += ["}", ""]
+    lines += _vertical_coupling_lines(entries, repl, reduced)
+    lines += ["", "#endif", ""]
     return "\n".join(lines)
+
+
+def _vertical_coupling_lines(entries: list[tuple[str, sp.Expr]],
+                             repl: list[tuple[sp.Symbol, sp.Expr]],
+                             reduced: list[sp.Expr]) -> list[str]:
+    """flap_generated_vertical: the w-row entries M[W][D], G[W][D] - G[D][W], K[W][D] alone
+    (the hub-force read of the outputs on demand), with the very subexpressions of
+    flap_generated_fill that they need, so the two agree bit for bit."""
+    by_lhs = {lhs: e for (lhs, _), e in zip(entries, reduced, strict=True)}
+    want = {
+        "m": by_lhs["out->M[FQ_W][FQ_D]"],
+        "gp": by_lhs["out->G[FQ_W][FQ_D]"],
+        "gm": by_lhs["out->G[FQ_D][FQ_W]"],
+        "k": by_lhs["out->K[FQ_W][FQ_D]"],
+    }
+    defs = dict(repl)
+    need: set[sp.Symbol] = set()
+    todo = [s for e in want.values() for s in e.free_symbols if s in defs]
+    while todo:
+        sym = todo.pop()
+        if sym not in need:
+            need.add(sym)
+            todo += [t for t in defs[sym].free_symbols if t in defs]
+    args = ("theta", "precone", "s_f", "omega")
+    free = {s.name for sym in need for s in defs[sym].free_symbols if s not in defs}
+    free |= {s.name for e in want.values() for s in e.free_symbols if s not in defs}
+    assert free <= set(args), free
+    lines = [
+        "/* the w-row entries alone: M[W][D], G[W][D] - G[D][W], K[W][D] (flap_vertical_coupling),",
+        " * with flap_generated_fill's own subexpressions */",
+        "static void flap_generated_vertical(double theta, double precone, double s_f,",
+        "                                    double omega, double *m, double *g, double *k)",
+        "{",
+    ]
+    lines += [f"    (void){a};" for a in args if a not in free]
+    for sym, e in repl:
+        if sym in need:
+            lines.append(f"    const double {sym} = {sp.ccode(e)};")
+    lines += [
+        f"    *m = {sp.ccode(want['m'])};",
+        f"    *g = ({sp.ccode(want['gp'])}) - ({sp.ccode(want['gm'])});",
+        f"    *k = {sp.ccode(want['k'])};",
+        "}",
+    ]
+    return lines
 
 
 # ----------------------------------------------------------------------------

@@ -36,22 +36,11 @@ void flap_section_coupling(double x, double theta, double precone, double d, dou
     flap_generated_fill(x, theta, precone, d, s_f, i_f, omega, out);
 }
 
-/* The W-row entries, with flap_generated_fill's own expressions for them (c0 .. c25 there;
- * tests/test_flap_dyn.py checks them bit for bit against flap_section_matrices) */
+/* The W-row entries alone (generated beside flap_generated_fill from the same
+ * subexpressions; tests/test_flap_dyn.py checks them bit for bit against
+ * flap_section_matrices) */
 void flap_vertical_coupling(double theta, double precone, double s_f, double omega, double *m,
                             double *g, double *k)
 {
-    const double c0 = sin(theta);
-    const double c1 = c0*s_f;
-    const double c2 = cos(theta);
-    const double c3 = c2*s_f;
-    const double c4 = -c3;
-    const double c8 = c1*omega;
-    const double c10 = sin(precone);
-    const double c13 = c10*c8;
-    const double c21 = pow(omega, 2);
-    const double c25 = pow(c10, 2)*c21*c3;
-    *m = c4;
-    *g = c13 - (-c13);
-    *k = c25;
+    flap_generated_vertical(theta, precone, s_f, omega, m, g, k);
 }

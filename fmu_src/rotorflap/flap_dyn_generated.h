@@ -79,4 +79,24 @@ static void flap_generated_fill(double x, double theta, double precone, double d
     out->F[FQ_D] = c2*c22*(-c0*c16 + c29*s_f);
 }
 
+/* the w-row entries alone: M[W][D], G[W][D] - G[D][W], K[W][D] (flap_vertical_coupling),
+ * with flap_generated_fill's own subexpressions */
+static void flap_generated_vertical(double theta, double precone, double s_f,
+                                    double omega, double *m, double *g, double *k)
+{
+    const double c0 = sin(theta);
+    const double c1 = c0*s_f;
+    const double c2 = cos(theta);
+    const double c3 = c2*s_f;
+    const double c4 = -c3;
+    const double c8 = c1*omega;
+    const double c10 = sin(precone);
+    const double c13 = c10*c8;
+    const double c21 = pow(omega, 2);
+    const double c25 = pow(c10, 2)*c21*c3;
+    *m = c4;
+    *g = (c13) - (-c13);
+    *k = c25;
+}
+
 #endif
