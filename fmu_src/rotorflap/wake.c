@@ -140,10 +140,13 @@ static void seg_add(Segs *S, double ax, double ay, double az, double bx, double 
     S->rc2[j] = rc2;
 }
 
-static int segs_capacity(const WakeConfig *c)
+/* segments of build_sources: all (full), or the blades' own blocks only (near wake, the
+ * young tip vortex of at most nNear + 1 segments, the bound vortex) */
+static int segs_capacity(const WakeConfig *c, int full)
 {
-    return c->nb * ((c->nPts + 1) * c->nNear + (WK_FAR_TRAILERS + 1) * (c->nNodes + c->nFar) +
-                    c->nPts + 2);
+    const int block = (c->nPts + 1) * c->nNear + c->nNear + 2 + c->nPts;
+    const int rest = (WK_FAR_TRAILERS + 1) * (c->nNodes + c->nFar); /* tip vortex, far sheet */
+    return c->nb * (block + (full ? rest : 0));
 }
 
 /* tip-vortex polyline of one blade: tip -> node 0 -> ... -> node N-1 -> far extension */
@@ -489,8 +492,7 @@ typedef struct {
 static int scratch_alloc(const WakeConfig *c, Scratch *K, int full)
 {
     memset(K, 0, sizeof(*K));
-    const int blockCap = c->nb * ((c->nPts + 1) * c->nNear + c->nNear + 2 + c->nPts);
-    if (segs_alloc(&K->S, full ? segs_capacity(c) : blockCap)) return 1;
+    if (segs_alloc(&K->S, segs_capacity(c, full))) return 1;
     const int pn = c->nNodes + c->nFar + 2;
     const int nt = full ? c->nb * c->nNodes : 0;
     K->polyMem = (double *)calloc((size_t)(3 * pn * c->nb + 6 * nt +
